@@ -1,0 +1,4 @@
+//! Classification reports on labelled pairs.
+mod report;
+
+pub use report::{evaluate, Confusion, KindStats, Report};

@@ -1,0 +1,58 @@
+//! Named data sets with fixed seeds. User seeds are `u32`; the fixed sets live at seeds ≥ 2³², so
+//! no training seed can ever regenerate a test pair.
+use super::{Augmentations, SynthConfig};
+
+/// First seed reserved for the fixed evaluation sets.
+pub const RESERVED_SEED_START: u64 = 1 << 32;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Preset {
+    /// The reference test set: 1 000 pairs (500 / 500), default augmentations.
+    ReferenceTest,
+    /// The robustness set: 1 000 pairs, another seed, every augmentation range widened by 25 %.
+    Robustness,
+    /// The validation set the trainer checks every epoch: 2 000 pairs.
+    Validation,
+}
+
+impl Preset {
+    pub const ALL: [Preset; 3] = [
+        Preset::ReferenceTest,
+        Preset::Robustness,
+        Preset::Validation,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::ReferenceTest => "reference-test",
+            Preset::Robustness => "robustness",
+            Preset::Validation => "validation",
+        }
+    }
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| p.name() == name)
+    }
+    pub fn seed(self) -> u64 {
+        RESERVED_SEED_START
+            + match self {
+                Preset::ReferenceTest => 1,
+                Preset::Robustness => 2,
+                Preset::Validation => 3,
+            }
+    }
+    pub fn count(self) -> usize {
+        match self {
+            Preset::Validation => 2000,
+            _ => 1000,
+        }
+    }
+    pub fn config(self) -> SynthConfig {
+        match self {
+            Preset::Robustness => SynthConfig {
+                augment: Augmentations::default().widened(1.25),
+                ..Default::default()
+            },
+            _ => SynthConfig::default(),
+        }
+    }
+}

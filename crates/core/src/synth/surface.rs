@@ -1,0 +1,126 @@
+//! One synthetic surface patch: a height field over the tangent plane of a contact.
+use super::augment::Augmentations;
+use crate::geometry::{add, any_perpendicular, cross, normalize, scale, P3};
+use crate::patch::{Patch, PatchSpec};
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+use std::f32::consts::PI;
+
+/// Width of the bending mask's transition, in normalised units.
+const BEND_WIDTH: f32 = 0.05;
+
+/// The shape of one patch, in its local frame `(u, v, z)`, `z` along the base outward normal.
+#[derive(Clone, Debug, Default)]
+pub struct Surface {
+    /// Depth-ramp angles `(αx, αy)` in radians.
+    pub tilt: (f32, f32),
+    /// `(κ1, κ2, axis angle)`: `z −= (κ1 u′² + κ2 v′²)/2`; negative κ is concave.
+    pub curvature: Option<(f32, f32, f32)>,
+    /// `(A, f)`: `z += A·sin(f·x̂)·cos(f·ŷ)`.
+    pub waves: Option<(f32, f32)>,
+    /// `(axis angle, τ, Δα in radians)`: fold away beyond `t = τ`.
+    pub bend: Option<(f32, f32, f32)>,
+    pub noise_sigma: f32,
+    /// Rotation of the grid about the normal (radians).
+    pub spin: f32,
+}
+
+/// Curvature `κ` whose sagitta at `r` is `h` (parabolic approximation, `h = κ r² / 2`).
+pub fn curvature_for_sagitta(h: f32, r: f32) -> f32 {
+    2.0 * h / (r * r)
+}
+
+impl Surface {
+    /// A surface with the augmentations drawn from `aug`.
+    pub fn augmented(aug: &Augmentations, spec: &PatchSpec, rng: &mut impl Rng) -> Self {
+        let mut s = Surface {
+            tilt: (
+                aug.tilt_deg.sample(rng).to_radians(),
+                aug.tilt_deg.sample(rng).to_radians(),
+            ),
+            spin: rng.gen_range(0.0..2.0 * PI),
+            ..Default::default()
+        };
+        if rng.gen::<f32>() < aug.p_curvature {
+            let convex = rng.gen::<f32>() < aug.p_convex;
+            let h = if convex {
+                aug.convex_sagitta.sample(rng)
+            } else {
+                -aug.concave_sagitta.sample(rng)
+            };
+            s.set_curvature(h, spec, rng);
+        }
+        if rng.gen::<f32>() < aug.p_waves {
+            s.waves = Some((
+                aug.wave_amplitude.sample(rng),
+                aug.wave_frequency.sample(rng),
+            ));
+        }
+        if rng.gen::<f32>() < aug.p_noise {
+            s.noise_sigma = aug.noise_sigma.sample(rng);
+        }
+        if rng.gen::<f32>() < aug.p_bend {
+            let tau = aug.bend_tau.sample(rng);
+            s.bend = Some((
+                rng.gen_range(0.0..2.0 * PI),
+                tau,
+                aug.bend_delta_deg.sample(rng).to_radians(),
+            ));
+        }
+        s
+    }
+
+    /// Curvature with sagitta `h` (m, negative = concave) at `r = side/2`, random anisotropy and axis.
+    pub fn set_curvature(&mut self, h: f32, spec: &PatchSpec, rng: &mut impl Rng) {
+        let k1 = curvature_for_sagitta(h, spec.side / 2.0);
+        self.curvature = Some((k1, k1 * rng.gen::<f32>(), rng.gen_range(0.0..PI)));
+    }
+
+    /// Height without noise at in-plane `(u, v)` metres, normalised `(x̂, ŷ)`.
+    fn height(&self, u: f32, v: f32, xh: f32, yh: f32, half: f32) -> f32 {
+        let mut z = self.tilt.0.tan() * v + self.tilt.1.tan() * u;
+        if let Some((k1, k2, a)) = self.curvature {
+            let (c, s) = (a.cos(), a.sin());
+            let (up, vp) = (c * u + s * v, -s * u + c * v);
+            z -= 0.5 * (k1 * up * up + k2 * vp * vp);
+        }
+        if let Some((amp, f)) = self.waves {
+            z += amp * (f * xh).sin() * (f * yh).cos();
+        }
+        if let Some((a, tau, delta)) = self.bend {
+            let t = xh * a.cos() + yh * a.sin();
+            let x = (t - tau) / BEND_WIDTH;
+            let softplus = if x > 20.0 { x } else { x.exp().ln_1p() };
+            z -= delta.tan() * half * BEND_WIDTH * softplus;
+        }
+        z
+    }
+
+    /// Grid points around contact `p` with base outward normal `n` (unit), and the true outward
+    /// normal at the contact (the tilted plane's normal).
+    pub fn build(&self, spec: &PatchSpec, p: P3, n: P3, rng: &mut impl Rng) -> (Patch, P3) {
+        let e1 = any_perpendicular(n);
+        let e2 = cross(n, e1);
+        let (c, s) = (self.spin.cos(), self.spin.sin());
+        let (e1, e2) = (
+            add(scale(e1, c), scale(e2, s)),
+            add(scale(e1, -s), scale(e2, c)),
+        );
+        let noise = Normal::new(0.0f32, self.noise_sigma.max(0.0)).expect("σ ≥ 0");
+        let half = spec.side / 2.0;
+        let xyz: Vec<P3> = (0..spec.points())
+            .map(|k| {
+                let (u, v) = spec.uv(k);
+                let (xh, yh) = spec.normalised_uv(k);
+                let mut z = self.height(u, v, xh, yh, half);
+                if self.noise_sigma > 0.0 {
+                    z += noise.sample(rng);
+                }
+                add(add(p, add(scale(e1, u), scale(e2, v))), scale(n, z))
+            })
+            .collect();
+        let (tx, ty) = (self.tilt.0.tan(), self.tilt.1.tan());
+        let true_normal = normalize(add(add(scale(e1, -ty), scale(e2, -tx)), n));
+        (Patch::from_grid(&xyz, spec, n), true_normal)
+    }
+}
