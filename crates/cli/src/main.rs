@@ -1,1 +1,38 @@
-fn main() {}
+//! `rcvgrasp`: one subcommand per job. The logic lives in the libraries; this file only parses
+//! arguments and reports errors.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+mod commands;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "rcvgrasp", version, about = "Zero-shot parallel-jaw grasps from local surface patches")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write synthetic labelled patch pairs as safetensors shards.
+    Synth(commands::synth::Args),
+    /// Score a labelled data set and report accuracy.
+    Eval(commands::eval::Args),
+    /// Train the siamese PointNet++ on synthetic pairs.
+    Train(commands::train::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Synth(a) => commands::synth::run(a),
+        Command::Eval(a) => commands::eval::run(a),
+        Command::Train(a) => commands::train::run(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,69 @@
+//! `rcvgrasp synth`: write a synthetic data set.
+use super::{progress_bar, ConstraintArgs};
+use anyhow::{bail, Context};
+use rcvgrasp_core::dataset::write_dataset;
+use rcvgrasp_core::synth::{Generator, Preset, SynthConfig};
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Output folder (created if needed).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Number of pairs (even numbers give exact 50/50 classes).
+    #[arg(long, required_unless_present = "preset", conflicts_with = "preset")]
+    pub count: Option<i64>,
+    /// Seed (< 2^32; larger seeds are reserved for the fixed test sets).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// A fixed data set: reference-test, robustness or validation.
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Widen every augmentation range by this factor (1.25 for a robustness-style set).
+    #[arg(long, default_value_t = 1.0)]
+    pub widen: f32,
+    /// Make planar, noiseless, untilted pairs.
+    #[arg(long)]
+    pub no_augment: bool,
+    #[command(flatten)]
+    pub constraints: ConstraintArgs,
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let (config, seed, count) = match &a.preset {
+        Some(name) => {
+            let p = Preset::from_name(name).with_context(|| {
+                format!("unknown preset `{name}` (known: reference-test, robustness, validation)")
+            })?;
+            (p.config(), p.seed(), p.count())
+        }
+        None => {
+            let count = a.count.expect("clap requires count without preset");
+            if count <= 0 {
+                bail!("--count must be a positive number of pairs, got {count}");
+            }
+            if a.seed >= rcvgrasp_core::synth::RESERVED_SEED_START {
+                bail!("--seed must be < 2^32 (larger seeds are reserved for the fixed test sets)");
+            }
+            if !(a.widen.is_finite() && a.widen > 0.0) {
+                bail!("--widen must be a positive factor, got {}", a.widen);
+            }
+            let mut cfg = SynthConfig { constraints: a.constraints.constraints()?, ..Default::default() };
+            cfg.augment = if a.no_augment { rcvgrasp_core::synth::Augmentations::none() } else { cfg.augment.widened(a.widen) };
+            (cfg, a.seed, count as usize)
+        }
+    };
+    let gen = Generator::new(config, seed)?;
+    let bar = progress_bar(count as u64, "synth");
+    let t = std::time::Instant::now();
+    let manifest = write_dataset(&gen, count, &a.out, |done| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    eprintln!(
+        "wrote {} pairs ({} shards) to {} in {:.1} s",
+        manifest.count,
+        manifest.shards.len(),
+        a.out.display(),
+        t.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

@@ -1,0 +1,65 @@
+//! `rcvgrasp train`: train the learned scorer; `--resume` continues a run folder.
+use anyhow::Context;
+use rcvgrasp_model::train::{train, TrainConfig};
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Run folder: checkpoints, state, metrics.
+    #[arg(long, default_value = "runs/train")]
+    pub out: PathBuf,
+    /// Continue the run in `--out` (its config.json wins over the flags below).
+    #[arg(long)]
+    pub resume: bool,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[arg(long, default_value_t = 30)]
+    pub epochs: usize,
+    /// Fresh synthetic pairs per epoch.
+    #[arg(long, default_value_t = 16384)]
+    pub epoch_pairs: usize,
+    #[arg(long, default_value_t = 32)]
+    pub batch: usize,
+    #[arg(long, default_value_t = 1e-3)]
+    pub lr: f64,
+    #[arg(long, default_value_t = 0.7)]
+    pub lr_gamma: f64,
+    #[arg(long, default_value_t = 3)]
+    pub lr_step_epochs: usize,
+    #[arg(long, default_value_t = 2000)]
+    pub val_pairs: usize,
+    /// Stop after this many minutes (finishing the current epoch).
+    #[arg(long)]
+    pub max_minutes: Option<f64>,
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let cfg = if a.resume {
+        let p = a.out.join("config.json");
+        let text = std::fs::read_to_string(&p).with_context(|| format!("{}: cannot resume", p.display()))?;
+        let mut cfg: TrainConfig = serde_json::from_str(&text).with_context(|| format!("{}: corrupt", p.display()))?;
+        cfg.epochs = cfg.epochs.max(a.epochs);
+        cfg.max_minutes = a.max_minutes;
+        cfg
+    } else {
+        TrainConfig {
+            seed: a.seed,
+            epochs: a.epochs,
+            epoch_pairs: a.epoch_pairs,
+            batch: a.batch,
+            lr: a.lr,
+            lr_gamma: a.lr_gamma,
+            lr_step_epochs: a.lr_step_epochs,
+            val_pairs: a.val_pairs,
+            max_minutes: a.max_minutes,
+            ..Default::default()
+        }
+    };
+    let command: Vec<String> = std::env::args().collect();
+    let summary = serde_json::json!({ "command": command.join(" ") });
+    let metrics = train(&cfg, &a.out, a.resume, summary)?;
+    if let Some(m) = metrics.last() {
+        eprintln!("done: epoch {} val accuracy {:.4}; best weights in {}", m.epoch, m.val_accuracy, a.out.join("best.rcvg").display());
+    }
+    Ok(())
+}
