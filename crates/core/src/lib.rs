@@ -4,11 +4,13 @@
 //! a [`scorer::PairScorer`] judges pairs, and [`eval`] turns judgements into a report.
 //! Every length is in metres.
 
+pub mod cloud;
 pub mod constraints;
 pub mod dataset;
 pub mod error;
 pub mod eval;
 pub mod geometry;
+pub mod mesh;
 pub mod patch;
 pub mod scorer;
 pub mod synth;

@@ -1,0 +1,12 @@
+//! Point clouds from sensors and files, and their preprocessing.
+use crate::geometry::P3;
+
+/// A point cloud in metres, in one frame (the frame of the first input, usually a camera).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PointCloud {
+    pub points: Vec<P3>,
+    /// Unit normals, oriented outward (toward the viewpoints), when known.
+    pub normals: Option<Vec<P3>>,
+    /// Sensor origins in the cloud's frame; normals are oriented toward the nearest one.
+    pub viewpoints: Vec<P3>,
+}
