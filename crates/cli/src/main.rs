@@ -8,7 +8,11 @@ mod commands;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "rcvgrasp", version, about = "Zero-shot parallel-jaw grasps from local surface patches")]
+#[command(
+    name = "rcvgrasp",
+    version,
+    about = "Zero-shot parallel-jaw grasps from local surface patches"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -7,10 +7,12 @@
 pub mod cloud;
 pub mod constraints;
 pub mod dataset;
+pub mod detect;
 pub mod error;
 pub mod eval;
 pub mod geometry;
 pub mod mesh;
+pub mod objects;
 pub mod patch;
 pub mod scorer;
 pub mod synth;

@@ -15,7 +15,8 @@ pub struct PatchBatch {
 impl PatchBatch {
     pub fn new(items: &[&Prepared], cfg: &NetConfig, device: &Device) -> Self {
         let p = items.len();
-        let (mut sa1, mut idx, mut rel, mut glob) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut sa1, mut idx, mut rel, mut glob) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (i, it) in items.iter().enumerate() {
             sa1.extend_from_slice(&it.sa1);
             idx.extend(it.sa2_idx.iter().map(|&j| (j as usize + i * cfg.s1) as i64));
@@ -34,6 +35,9 @@ impl PatchBatch {
 
 /// Pair features of `(a, b)` pairs as a `[n, 6]` tensor.
 pub fn pair_tensor(pairs: &[(&Prepared, &Prepared)], device: &Device) -> Tensor<2> {
-    let v: Vec<f32> = pairs.iter().flat_map(|(a, b)| pair_features(a, b)).collect();
+    let v: Vec<f32> = pairs
+        .iter()
+        .flat_map(|(a, b)| pair_features(a, b))
+        .collect();
     Tensor::from_data(TensorData::new(v, [pairs.len(), PAIR_FEATURES]), device)
 }

@@ -56,7 +56,12 @@ impl Mlp {
     fn new(input: usize, widths: &[usize], device: &Device) -> Self {
         let mut dims = vec![input];
         dims.extend_from_slice(widths);
-        Self { layers: dims.windows(2).map(|w| LinearConfig::new(w[0], w[1]).init(device)).collect() }
+        Self {
+            layers: dims
+                .windows(2)
+                .map(|w| LinearConfig::new(w[0], w[1]).init(device))
+                .collect(),
+        }
     }
     /// Every layer followed by ReLU.
     fn forward(&self, x: Tensor<2>) -> Tensor<2> {
@@ -106,13 +111,30 @@ impl Net {
     /// φ: `[p, F]` features of a batch of patches.
     pub fn encode(&self, b: &PatchBatch, cfg: &NetConfig) -> Tensor<2> {
         let e = &self.encoder;
-        let (p, c1, c2, cf) = (b.p, *cfg.sa1.last().unwrap(), *cfg.sa2.last().unwrap(), cfg.feature_dim());
+        let (p, c1, c2, cf) = (
+            b.p,
+            *cfg.sa1.last().unwrap(),
+            *cfg.sa2.last().unwrap(),
+            cfg.feature_dim(),
+        );
         let h1 = e.sa1.forward(b.sa1.clone());
-        let h1: Tensor<2> = h1.reshape([p * cfg.s1, cfg.k1, c1]).max_dim(1).reshape([p * cfg.s1, c1]);
+        let h1: Tensor<2> = h1
+            .reshape([p * cfg.s1, cfg.k1, c1])
+            .max_dim(1)
+            .reshape([p * cfg.s1, c1]);
         let g = Tensor::cat(vec![h1.select(0, b.sa2_idx.clone()), b.sa2_rel.clone()], 1);
-        let h2: Tensor<2> = e.sa2.forward(g).reshape([p * cfg.s2, cfg.k2, c2]).max_dim(1).reshape([p * cfg.s2, c2]);
+        let h2: Tensor<2> = e
+            .sa2
+            .forward(g)
+            .reshape([p * cfg.s2, cfg.k2, c2])
+            .max_dim(1)
+            .reshape([p * cfg.s2, c2]);
         let g3 = Tensor::cat(vec![h2, b.glob.clone()], 1);
-        e.global.forward(g3).reshape([p, cfg.s2, cf]).max_dim(1).reshape([p, cf])
+        e.global
+            .forward(g3)
+            .reshape([p, cfg.s2, cf])
+            .max_dim(1)
+            .reshape([p, cf])
     }
 
     /// Logits (thesis convention: sigmoid = P(not graspable)) of pairs `(fa[k], fb[k], g[k])`.

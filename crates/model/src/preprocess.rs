@@ -5,7 +5,9 @@
 //! divided by half the patch side. The encoder therefore never sees the patch's pose, only its
 //! shape; the pose enters the head as rotation-invariant pair features ([`pair_features`]).
 use crate::network::NetConfig;
-use rcvgrasp_core::geometry::{angle_deg, any_perpendicular, cross, dot, norm, pca, scale, sub, P3};
+use rcvgrasp_core::geometry::{
+    angle_deg, any_perpendicular, cross, dot, norm, pca, scale, sub, P3,
+};
 use rcvgrasp_core::{Patch, PatchSpec};
 
 /// Number of rotation-invariant pair features fed to the head.
@@ -71,7 +73,11 @@ pub fn pose(patch: &Patch, spec: &PatchSpec) -> (P3, P3) {
         .map(|k| [patch.points[k][0], patch.points[k][1], patch.points[k][2]])
         .collect();
     let n = pca(&central).1[2];
-    let n = if dot(n, patch.mean_normal()) < 0.0 { scale(n, -1.0) } else { n };
+    let n = if dot(n, patch.mean_normal()) < 0.0 {
+        scale(n, -1.0)
+    } else {
+        n
+    };
     (patch.centre(spec), n)
 }
 
@@ -82,8 +88,15 @@ pub fn prepare(patch: &Patch, spec: &PatchSpec, cfg: &NetConfig) -> Prepared {
     let e2 = cross(n, e1);
     let s = 2.0 / spec.side;
     let to_local = |v: P3| [dot(v, e1), dot(v, e2), dot(v, n)];
-    let xyz: Vec<P3> = patch.xyz().map(|p| scale(to_local(sub(p, centre)), s)).collect();
-    let normals: Vec<P3> = patch.points.iter().map(|p| to_local([p[3], p[4], p[5]])).collect();
+    let xyz: Vec<P3> = patch
+        .xyz()
+        .map(|p| scale(to_local(sub(p, centre)), s))
+        .collect();
+    let normals: Vec<P3> = patch
+        .points
+        .iter()
+        .map(|p| to_local([p[3], p[4], p[5]]))
+        .collect();
 
     let mut scratch = Vec::new();
     let c1 = farthest_points(&xyz, cfg.s1);
@@ -108,7 +121,14 @@ pub fn prepare(patch: &Patch, spec: &PatchSpec, cfg: &NetConfig) -> Prepared {
             sa2_rel.extend_from_slice(&[p[0] - c[0], p[1] - c[1], p[2] - c[2]]);
         }
     }
-    Prepared { centre, normal: n, sa1, sa2_idx, sa2_rel, glob }
+    Prepared {
+        centre,
+        normal: n,
+        sa1,
+        sa2_idx,
+        sa2_rel,
+        glob,
+    }
 }
 
 /// Rotation-invariant relative geometry of contact `a` → `b`: separation / 0.1 m, `d̂·n1`, `d̂·n2`,
@@ -116,7 +136,11 @@ pub fn prepare(patch: &Patch, spec: &PatchSpec, cfg: &NetConfig) -> Prepared {
 pub fn pair_features(a: &Prepared, b: &Prepared) -> [f32; PAIR_FEATURES] {
     let d = sub(b.centre, a.centre);
     let dist = norm(d);
-    let dh = if dist > 1e-9 { scale(d, 1.0 / dist) } else { [0.0; 3] };
+    let dh = if dist > 1e-9 {
+        scale(d, 1.0 / dist)
+    } else {
+        [0.0; 3]
+    };
     let lateral = |n: P3| norm(sub(d, scale(n, dot(d, n))));
     [
         dist / 0.1,

@@ -34,7 +34,10 @@ pub struct ScoreTimings {
 
 /// Grasp probability from a thesis-convention logit (sigmoid = P(not graspable)).
 fn grasp_probability(logits: Tensor<1>) -> Vec<f32> {
-    sigmoid(logits.neg()).into_data().try_to_vec::<f32>().expect("f32 logits")
+    sigmoid(logits.neg())
+        .into_data()
+        .try_to_vec::<f32>()
+        .expect("f32 logits")
 }
 
 impl LearnedScorer {
@@ -42,12 +45,24 @@ impl LearnedScorer {
     pub fn load(path: &Path, spec: &PatchSpec) -> Result<Self> {
         let device = Device::flex();
         let (net, header) = weights::load(path, spec, &device)?;
-        Ok(Self { cfg: header.net.clone(), net, spec: *spec, device, header: Some(header) })
+        Ok(Self {
+            cfg: header.net.clone(),
+            net,
+            spec: *spec,
+            device,
+            header: Some(header),
+        })
     }
 
     /// Wraps a network that lives on `device` (inference only: pass a non-autodiff module).
     pub fn from_net(net: Net, cfg: NetConfig, spec: PatchSpec, device: Device) -> Self {
-        Self { net, cfg, spec, device, header: None }
+        Self {
+            net,
+            cfg,
+            spec,
+            device,
+            header: None,
+        }
     }
 
     pub fn config(&self) -> &NetConfig {
@@ -59,7 +74,10 @@ impl LearnedScorer {
         for p in patches {
             p.validate(&self.spec)?;
         }
-        Ok(patches.par_iter().map(|p| prepare(p, &self.spec, &self.cfg)).collect())
+        Ok(patches
+            .par_iter()
+            .map(|p| prepare(p, &self.spec, &self.cfg))
+            .collect())
     }
 
     /// φ for every prepared patch: `[n, F]`.
@@ -68,14 +86,19 @@ impl LearnedScorer {
             .chunks(ENCODE_CHUNK)
             .map(|c| {
                 let refs: Vec<&Prepared> = c.iter().collect();
-                self.net.encode(&PatchBatch::new(&refs, &self.cfg, &self.device), &self.cfg)
+                self.net
+                    .encode(&PatchBatch::new(&refs, &self.cfg, &self.device), &self.cfg)
             })
             .collect();
         Tensor::cat(parts, 0)
     }
 
     /// Encode once, then the split head over all pairs. Returns grasp probabilities.
-    pub fn score_prepared(&self, prepared: &[Prepared], pairs: &[(usize, usize)]) -> (Vec<f32>, ScoreTimings) {
+    pub fn score_prepared(
+        &self,
+        prepared: &[Prepared],
+        pairs: &[(usize, usize)],
+    ) -> (Vec<f32>, ScoreTimings) {
         let mut t = ScoreTimings::default();
         if pairs.is_empty() {
             return (Vec::new(), t);
@@ -93,9 +116,17 @@ impl LearnedScorer {
                 let v: Vec<i64> = chunk.iter().map(|p| sel(p) as i64).collect();
                 Tensor::<1, Int>::from_data(TensorData::new(v, [chunk.len()]), &self.device)
             };
-            let g: Vec<(&Prepared, &Prepared)> = chunk.iter().map(|&(i, j)| (&prepared[i], &prepared[j])).collect();
-            let logits =
-                self.net.head_from_terms(&terms, idx(|p| p.0), idx(|p| p.1), pair_tensor(&g, &self.device), &self.cfg);
+            let g: Vec<(&Prepared, &Prepared)> = chunk
+                .iter()
+                .map(|&(i, j)| (&prepared[i], &prepared[j]))
+                .collect();
+            let logits = self.net.head_from_terms(
+                &terms,
+                idx(|p| p.0),
+                idx(|p| p.1),
+                pair_tensor(&g, &self.device),
+                &self.cfg,
+            );
             out.extend(grasp_probability(logits));
         }
         t.head_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -103,7 +134,11 @@ impl LearnedScorer {
     }
 
     /// [`PairScorer::score_candidates`] with a breakdown of where the time went.
-    pub fn score_candidates_timed(&self, patches: &[Patch], pairs: &[(usize, usize)]) -> Result<(Vec<f32>, ScoreTimings)> {
+    pub fn score_candidates_timed(
+        &self,
+        patches: &[Patch],
+        pairs: &[(usize, usize)],
+    ) -> Result<(Vec<f32>, ScoreTimings)> {
         let start = Instant::now();
         let prepared = self.prepare(patches)?;
         let prepare_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -116,12 +151,24 @@ impl LearnedScorer {
     pub fn score_per_pair(&self, prepared: &[Prepared], pairs: &[(usize, usize)]) -> Vec<f32> {
         let mut out = Vec::with_capacity(pairs.len());
         for chunk in pairs.chunks(ENCODE_CHUNK / 2) {
-            let refs: Vec<&Prepared> =
-                chunk.iter().map(|p| &prepared[p.0]).chain(chunk.iter().map(|p| &prepared[p.1])).collect();
-            let f = self.net.encode(&PatchBatch::new(&refs, &self.cfg, &self.device), &self.cfg);
+            let refs: Vec<&Prepared> = chunk
+                .iter()
+                .map(|p| &prepared[p.0])
+                .chain(chunk.iter().map(|p| &prepared[p.1]))
+                .collect();
+            let f = self
+                .net
+                .encode(&PatchBatch::new(&refs, &self.cfg, &self.device), &self.cfg);
             let n = chunk.len();
-            let g: Vec<(&Prepared, &Prepared)> = chunk.iter().map(|&(i, j)| (&prepared[i], &prepared[j])).collect();
-            let logits = self.net.head(f.clone().narrow(0, 0, n), f.narrow(0, n, n), pair_tensor(&g, &self.device));
+            let g: Vec<(&Prepared, &Prepared)> = chunk
+                .iter()
+                .map(|&(i, j)| (&prepared[i], &prepared[j]))
+                .collect();
+            let logits = self.net.head(
+                f.clone().narrow(0, 0, n),
+                f.narrow(0, n, n),
+                pair_tensor(&g, &self.device),
+            );
             out.extend(grasp_probability(logits));
         }
         out
@@ -132,8 +179,14 @@ impl PairScorer for LearnedScorer {
     fn name(&self) -> &str {
         "model"
     }
-    fn score_candidates(&self, patches: &[Patch], pairs: &[(usize, usize)]) -> rcvgrasp_core::Result<Vec<f32>> {
-        let prepared = self.prepare(patches).map_err(|e| rcvgrasp_core::CoreError::Input(e.to_string()))?;
+    fn score_candidates(
+        &self,
+        patches: &[Patch],
+        pairs: &[(usize, usize)],
+    ) -> rcvgrasp_core::Result<Vec<f32>> {
+        let prepared = self
+            .prepare(patches)
+            .map_err(|e| rcvgrasp_core::CoreError::Input(e.to_string()))?;
         Ok(self.score_prepared(&prepared, pairs).0)
     }
 }

@@ -70,7 +70,9 @@ impl TrainConfig {
     pub fn validate(&self) -> Result<()> {
         let bad = |m: &str| Err(ModelError::Train(m.to_string()));
         if self.seed >= RESERVED_SEED_START {
-            return bad("training seeds must be < 2^32 (larger seeds are reserved for the test sets)");
+            return bad(
+                "training seeds must be < 2^32 (larger seeds are reserved for the test sets)",
+            );
         }
         if self.batch == 0 || self.epoch_pairs < self.batch || self.epochs == 0 {
             return bad("batch, epochs and epoch pairs must be ≥ 1, epoch pairs ≥ batch");
@@ -78,7 +80,10 @@ impl TrainConfig {
         if !(self.lr > 0.0 && self.lr.is_finite() && self.lr_gamma > 0.0 && self.lr_gamma <= 1.0) {
             return bad("learning rate must be > 0 and γ in (0, 1]");
         }
-        if self.lr_step_epochs == 0 || self.val_pairs == 0 || self.val_pairs > Preset::Validation.count() {
+        if self.lr_step_epochs == 0
+            || self.val_pairs == 0
+            || self.val_pairs > Preset::Validation.count()
+        {
             return bad("lr step must be ≥ 1 epoch; validation pairs in 1..=2000");
         }
         Ok(())
@@ -165,14 +170,20 @@ impl ModuleVisitor for ScaleGrads<'_> {
 
 /// Scales all gradients together so their global L2 norm is at most `max_norm`; returns the norm.
 pub fn clip_global_norm(net: &Net, grads: &mut GradientsParams, max_norm: f32) -> f32 {
-    let mut v = SquaredNorm { grads, parts: Vec::new() };
+    let mut v = SquaredNorm {
+        grads,
+        parts: Vec::new(),
+    };
     net.visit(&mut v);
     if v.parts.is_empty() {
         return 0.0;
     }
     let norm = Tensor::cat(v.parts, 0).sum().into_scalar::<f32>().sqrt();
     if norm > max_norm {
-        net.visit(&mut ScaleGrads { grads, factor: max_norm / (norm + 1e-6) });
+        net.visit(&mut ScaleGrads {
+            grads,
+            factor: max_norm / (norm + 1e-6),
+        });
     }
     norm
 }
@@ -190,7 +201,10 @@ fn make_batch(gen: &Generator, cfg: &TrainConfig, first: u64) -> Batch {
             let s = gen.sample(i);
             let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5A5A_5A5A);
             rng.set_stream(i);
-            let (a, b) = (prepare(&s.pair.a, &cfg.synth.spec, &cfg.net), prepare(&s.pair.b, &cfg.synth.spec, &cfg.net));
+            let (a, b) = (
+                prepare(&s.pair.a, &cfg.synth.spec, &cfg.net),
+                prepare(&s.pair.b, &cfg.synth.spec, &cfg.net),
+            );
             // Random order: the head must not learn that contact 1 comes first.
             let (a, b) = if rng.gen::<bool>() { (b, a) } else { (a, b) };
             (a, b, (!s.truth.graspable) as i64)
@@ -231,26 +245,44 @@ fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
 
 /// Trains into `dir`; with `resume`, continues from `dir/checkpoint.rcvg` and `dir/state.json`.
 /// Returns the metrics of every epoch run by this call.
-pub fn train(cfg: &TrainConfig, dir: &Path, resume: bool, summary: serde_json::Value) -> Result<Vec<EpochMetrics>> {
+pub fn train(
+    cfg: &TrainConfig,
+    dir: &Path,
+    resume: bool,
+    summary: serde_json::Value,
+) -> Result<Vec<EpochMetrics>> {
     cfg.validate()?;
-    let files = RunFiles { dir: dir.to_path_buf() };
-    fs::create_dir_all(dir).map_err(|e| ModelError::Train(format!("{}: cannot create: {e}", dir.display())))?;
+    let files = RunFiles {
+        dir: dir.to_path_buf(),
+    };
+    fs::create_dir_all(dir)
+        .map_err(|e| ModelError::Train(format!("{}: cannot create: {e}", dir.display())))?;
     let device = Device::flex().autodiff();
     let base = Device::flex();
     let (mut net, mut state, mut history) = if resume {
-        let text = fs::read_to_string(files.state())
-            .map_err(|e| ModelError::Train(format!("{}: cannot resume: {e}", files.state().display())))?;
-        let state: TrainState = serde_json::from_str(&text)
-            .map_err(|e| ModelError::Train(format!("{}: corrupt state: {e}", files.state().display())))?;
+        let text = fs::read_to_string(files.state()).map_err(|e| {
+            ModelError::Train(format!("{}: cannot resume: {e}", files.state().display()))
+        })?;
+        let state: TrainState = serde_json::from_str(&text).map_err(|e| {
+            ModelError::Train(format!("{}: corrupt state: {e}", files.state().display()))
+        })?;
         let (net, header) = weights::load(&files.checkpoint(), &cfg.synth.spec, &device)?;
         if header.net != cfg.net {
-            return Err(ModelError::Train("the checkpoint's architecture differs from this run's".into()));
+            return Err(ModelError::Train(
+                "the checkpoint's architecture differs from this run's".into(),
+            ));
         }
-        let history: Vec<EpochMetrics> =
-            fs::read_to_string(files.json()).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default();
+        let history: Vec<EpochMetrics> = fs::read_to_string(files.json())
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or_default();
         (net, state, history)
     } else {
-        (Net::new(&cfg.net, &device), TrainState::default(), Vec::new())
+        (
+            Net::new(&cfg.net, &device),
+            TrainState::default(),
+            Vec::new(),
+        )
     };
     write_json(&files.config(), cfg)?;
     if !resume {
@@ -269,7 +301,9 @@ pub fn train(cfg: &TrainConfig, dir: &Path, resume: bool, summary: serde_json::V
     let val_truth: Vec<bool> = val.iter().map(|s| s.truth.graspable).collect();
 
     let mut optim = AdamConfig::new().with_epsilon(1e-8).init();
-    let loss_fn = BinaryCrossEntropyLossConfig::new().with_logits(true).init(&device);
+    let loss_fn = BinaryCrossEntropyLossConfig::new()
+        .with_logits(true)
+        .init(&device);
     let header = |state: &TrainState| WeightsHeader {
         net: cfg.net.clone(),
         spec: cfg.synth.spec,
@@ -290,9 +324,11 @@ pub fn train(cfg: &TrainConfig, dir: &Path, resume: bool, summary: serde_json::V
         let lr = cfg.lr_at(epoch);
         let bar = ProgressBar::new(steps as u64);
         bar.set_style(
-            ProgressStyle::with_template("epoch {prefix} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}")
-                .expect("template")
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "epoch {prefix} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}",
+            )
+            .expect("template")
+            .progress_chars("=> "),
         );
         bar.set_prefix(format!("{}/{}", epoch + 1, cfg.epochs));
         let first = epoch as u64 * (steps * cfg.batch) as u64;
@@ -301,7 +337,10 @@ pub fn train(cfg: &TrainConfig, dir: &Path, resume: bool, summary: serde_json::V
             let (gen, cfg) = (gen.clone(), cfg.clone());
             std::thread::spawn(move || {
                 for s in 0..steps {
-                    if tx.send(make_batch(&gen, &cfg, first + (s * cfg.batch) as u64)).is_err() {
+                    if tx
+                        .send(make_batch(&gen, &cfg, first + (s * cfg.batch) as u64))
+                        .is_err()
+                    {
                         break;
                     }
                 }
@@ -310,13 +349,20 @@ pub fn train(cfg: &TrainConfig, dir: &Path, resume: bool, summary: serde_json::V
         let t_epoch = Instant::now();
         let (mut loss_sum, mut correct, mut seen) = (0.0f64, 0usize, 0usize);
         for step in 0..steps {
-            let b = rx.recv().map_err(|_| ModelError::Train("data producer stopped".into()))?;
+            let b = rx
+                .recv()
+                .map_err(|_| ModelError::Train("data producer stopped".into()))?;
             let n = b.labels.len();
             let refs: Vec<&Prepared> = b.patches.iter().collect();
             let pb = PatchBatch::new(&refs, &cfg.net, &device);
             let f = net.encode(&pb, &cfg.net);
-            let g: Vec<(&Prepared, &Prepared)> = (0..n).map(|i| (&b.patches[i], &b.patches[n + i])).collect();
-            let logits = net.head(f.clone().narrow(0, 0, n), f.narrow(0, n, n), pair_tensor(&g, &device));
+            let g: Vec<(&Prepared, &Prepared)> =
+                (0..n).map(|i| (&b.patches[i], &b.patches[n + i])).collect();
+            let logits = net.head(
+                f.clone().narrow(0, 0, n),
+                f.narrow(0, n, n),
+                pair_tensor(&g, &device),
+            );
             let y = Tensor::<1, Int>::from_data(TensorData::new(b.labels.clone(), [n]), &device);
             let loss = loss_fn.forward(logits.clone(), y);
             let mut grads = GradientsParams::from_grads(loss.backward(), &net);
@@ -324,17 +370,26 @@ pub fn train(cfg: &TrainConfig, dir: &Path, resume: bool, summary: serde_json::V
             net = optim.step(lr, net, grads);
             let lv = loss.into_scalar::<f32>() as f64;
             let lg = logits.into_data().try_to_vec::<f32>().expect("f32");
-            correct += lg.iter().zip(&b.labels).filter(|(l, y)| ((**l > 0.0) as i64) == **y).count();
+            correct += lg
+                .iter()
+                .zip(&b.labels)
+                .filter(|(l, y)| ((**l > 0.0) as i64) == **y)
+                .count();
             loss_sum += lv * n as f64;
             seen += n;
             bar.inc(1);
             if step % 20 == 0 {
-                bar.set_message(format!("loss {:.4} acc {:.3}", loss_sum / seen as f64, correct as f64 / seen as f64));
+                bar.set_message(format!(
+                    "loss {:.4} acc {:.3}",
+                    loss_sum / seen as f64,
+                    correct as f64 / seen as f64
+                ));
             }
         }
         let _ = producer.join();
         bar.finish_and_clear();
-        let scorer = LearnedScorer::from_net(net.valid(), cfg.net.clone(), cfg.synth.spec, base.clone());
+        let scorer =
+            LearnedScorer::from_net(net.valid(), cfg.net.clone(), cfg.synth.spec, base.clone());
         let (val_loss, val_acc) = validate(&scorer, &val_prep, &val_truth);
         state.epoch = epoch + 1;
         state.pairs_seen += seen as u64;
@@ -375,7 +430,15 @@ pub fn train(cfg: &TrainConfig, dir: &Path, resume: bool, summary: serde_json::V
         let _ = writeln!(
             csv,
             "{},{},{:.1},{:.3e},{:.5},{:.5},{:.5},{:.5},{:.1}",
-            m.epoch, m.pairs_seen, m.elapsed_s, m.lr, m.train_loss, m.train_accuracy, m.val_loss, m.val_accuracy, m.pairs_per_s
+            m.epoch,
+            m.pairs_seen,
+            m.elapsed_s,
+            m.lr,
+            m.train_loss,
+            m.train_accuracy,
+            m.val_loss,
+            m.val_accuracy,
+            m.pairs_per_s
         );
         history.push(m.clone());
         write_json(&files.json(), &history)?;

@@ -23,13 +23,20 @@ pub struct WeightsHeader {
 }
 
 fn err(path: &Path, m: impl std::fmt::Display) -> ModelError {
-    ModelError::Weights { path: path.to_path_buf(), message: m.to_string() }
+    ModelError::Weights {
+        path: path.to_path_buf(),
+        message: m.to_string(),
+    }
 }
 
 /// Writes `net` with `header` to `path` atomically (temporary file, then rename).
 pub fn save(net: &Net, header: &WeightsHeader, path: &Path) -> Result<()> {
     let json = serde_json::to_vec(header).expect("header serialises");
-    let body = net.clone().into_record().into_bytes().map_err(|e| err(path, format!("cannot pack weights: {e:?}")))?;
+    let body = net
+        .clone()
+        .into_record()
+        .into_bytes()
+        .map_err(|e| err(path, format!("cannot pack weights: {e:?}")))?;
     let mut bytes = Vec::with_capacity(MAGIC.len() + 8 + json.len() + body.len());
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&(json.len() as u64).to_le_bytes());
@@ -39,10 +46,12 @@ pub fn save(net: &Net, header: &WeightsHeader, path: &Path) -> Result<()> {
         fs::create_dir_all(dir).map_err(|e| err(dir, format!("cannot create folder: {e}")))?;
     }
     let tmp = path.with_extension("tmp");
-    fs::write(&tmp, &bytes).and_then(|_| fs::rename(&tmp, path)).map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        err(path, format!("cannot write weights: {e}"))
-    })
+    fs::write(&tmp, &bytes)
+        .and_then(|_| fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = fs::remove_file(&tmp);
+            err(path, format!("cannot write weights: {e}"))
+        })
 }
 
 /// Reads only the header.
@@ -54,10 +63,13 @@ pub fn read_header(path: &Path) -> Result<(WeightsHeader, Vec<u8>)> {
     let n = u64::from_le_bytes(bytes[MAGIC.len()..MAGIC.len() + 8].try_into().unwrap()) as usize;
     let start = MAGIC.len() + 8;
     if n > bytes.len() - start {
-        return Err(err(path, "weights file is truncated (header runs past the end)"));
+        return Err(err(
+            path,
+            "weights file is truncated (header runs past the end)",
+        ));
     }
-    let header: WeightsHeader =
-        serde_json::from_slice(&bytes[start..start + n]).map_err(|e| err(path, format!("corrupt weights header: {e}")))?;
+    let header: WeightsHeader = serde_json::from_slice(&bytes[start..start + n])
+        .map_err(|e| err(path, format!("corrupt weights header: {e}")))?;
     Ok((header, bytes[start + n..].to_vec()))
 }
 
@@ -67,13 +79,21 @@ pub fn load(path: &Path, spec: &PatchSpec, device: &Device) -> Result<(Net, Weig
     if header.spec != *spec {
         return Err(err(
             path,
-            format!("weights were trained for patch spec {:?}, this run uses {:?}", header.spec, spec),
+            format!(
+                "weights were trained for patch spec {:?}, this run uses {:?}",
+                header.spec, spec
+            ),
         ));
     }
     let record = ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(body))
         .map_err(|e| err(path, format!("corrupt or truncated weights body: {e:?}")))?;
     let net = Net::new(&header.net, device)
         .try_load_record(record)
-        .map_err(|e| err(path, format!("weights do not fit the architecture in the header: {e:?}")))?;
+        .map_err(|e| {
+            err(
+                path,
+                format!("weights do not fit the architecture in the header: {e:?}"),
+            )
+        })?;
     Ok((net, header))
 }

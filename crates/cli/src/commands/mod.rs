@@ -41,9 +41,11 @@ pub const DEFAULT_WEIGHTS: &str = "weights/rcvgrasp-pointnet.rcvg";
 pub fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(len);
     bar.set_style(
-        indicatif::ProgressStyle::with_template(&format!("{what} [{{bar:40}}] {{pos}}/{{len}} {{per_sec}} ETA {{eta}}"))
-            .expect("template")
-            .progress_chars("=> "),
+        indicatif::ProgressStyle::with_template(&format!(
+            "{what} [{{bar:40}}] {{pos}}/{{len}} {{per_sec}} ETA {{eta}}"
+        ))
+        .expect("template")
+        .progress_chars("=> "),
     );
     bar
 }

@@ -48,8 +48,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             if !(a.widen.is_finite() && a.widen > 0.0) {
                 bail!("--widen must be a positive factor, got {}", a.widen);
             }
-            let mut cfg = SynthConfig { constraints: a.constraints.constraints()?, ..Default::default() };
-            cfg.augment = if a.no_augment { rcvgrasp_core::synth::Augmentations::none() } else { cfg.augment.widened(a.widen) };
+            let mut cfg = SynthConfig {
+                constraints: a.constraints.constraints()?,
+                ..Default::default()
+            };
+            cfg.augment = if a.no_augment {
+                rcvgrasp_core::synth::Augmentations::none()
+            } else {
+                cfg.augment.widened(a.widen)
+            };
             (cfg, a.seed, count as usize)
         }
     };

@@ -36,8 +36,10 @@ pub struct Args {
 pub fn run(a: Args) -> anyhow::Result<()> {
     let cfg = if a.resume {
         let p = a.out.join("config.json");
-        let text = std::fs::read_to_string(&p).with_context(|| format!("{}: cannot resume", p.display()))?;
-        let mut cfg: TrainConfig = serde_json::from_str(&text).with_context(|| format!("{}: corrupt", p.display()))?;
+        let text = std::fs::read_to_string(&p)
+            .with_context(|| format!("{}: cannot resume", p.display()))?;
+        let mut cfg: TrainConfig =
+            serde_json::from_str(&text).with_context(|| format!("{}: corrupt", p.display()))?;
         cfg.epochs = cfg.epochs.max(a.epochs);
         cfg.max_minutes = a.max_minutes;
         cfg
@@ -59,7 +61,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let summary = serde_json::json!({ "command": command.join(" ") });
     let metrics = train(&cfg, &a.out, a.resume, summary)?;
     if let Some(m) = metrics.last() {
-        eprintln!("done: epoch {} val accuracy {:.4}; best weights in {}", m.epoch, m.val_accuracy, a.out.join("best.rcvg").display());
+        eprintln!(
+            "done: epoch {} val accuracy {:.4}; best weights in {}",
+            m.epoch,
+            m.val_accuracy,
+            a.out.join("best.rcvg").display()
+        );
     }
     Ok(())
 }

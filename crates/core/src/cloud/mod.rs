@@ -10,3 +10,6 @@ pub struct PointCloud {
     /// Sensor origins in the cloud's frame; normals are oriented toward the nearest one.
     pub viewpoints: Vec<P3>,
 }
+
+pub mod io;
+pub mod preprocess;

@@ -10,6 +10,7 @@ mod surface;
 pub use augment::{Augmentations, Range};
 pub use kinds::SampleKind;
 pub use presets::{Preset, RESERVED_SEED_START};
+pub use surface::Surface;
 
 use crate::constraints::{GraspConstraints, PairGeometry, Violations};
 use crate::geometry::P3;

@@ -1,0 +1,581 @@
+//! Point-cloud preprocessing: voxel downsampling, statistical outlier removal, normal estimation,
+//! box cropping and RANSAC plane removal.
+//!
+//! Neighbour search uses `kiddo` 4 ([`kiddo::KdTree`]). That tree panics when more than its bucket
+//! size (32) of items share one coordinate on a split axis, which real data does (exact duplicate
+//! points, planes aligned with an axis, quantised depth). [`Knn`] therefore stores each distinct
+//! position once and stores positions in a fixed rotated frame, where axis-aligned structure has no
+//! repeated coordinates; distances are rotation-invariant, so results are unchanged.
+//!
+//! Points with a non-finite coordinate are ignored by every function here (and dropped from the
+//! clouds they return; [`estimate_normals`] gives them a zero normal).
+use std::collections::HashMap;
+
+use kiddo::{KdTree, SquaredEuclidean};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::PointCloud;
+use crate::geometry::{cross, dot, norm, normalize, pca, scale, sub, P3};
+
+fn is_finite3(p: &P3) -> bool {
+    p.iter().all(|v| v.is_finite())
+}
+
+fn dist2(a: P3, b: P3) -> f32 {
+    let d = sub(a, b);
+    dot(d, d)
+}
+
+/// k-nearest-neighbour index over a point set (kiddo k-d tree; see the module docs for how it
+/// avoids kiddo's duplicate-coordinate panic). Non-finite points are not indexed.
+pub struct Knn {
+    tree: KdTree<f32, 3>,
+    rot: [[f32; 3]; 3],
+    /// Original point indices at each distinct position (the tree's item).
+    groups: Vec<Vec<usize>>,
+    points: Vec<P3>,
+}
+
+/// A fixed generic rotation (Euler angles 0.6154, 0.8362, 0.2927 rad) applied before indexing.
+fn rotation() -> [[f32; 3]; 3] {
+    let r = nalgebra::Rotation3::from_euler_angles(0.6154f64, 0.8362, 0.2927);
+    let m = r.matrix();
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[(i, j)] as f32))
+}
+
+impl Knn {
+    pub fn new(points: &[P3]) -> Knn {
+        let rot = rotation();
+        let rotate = |p: P3| [dot(rot[0], p), dot(rot[1], p), dot(rot[2], p)];
+        let mut slot: HashMap<[u32; 3], usize> = HashMap::new();
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        let mut tree: KdTree<f32, 3> = KdTree::with_capacity(points.len().max(1));
+        for (i, p) in points.iter().enumerate() {
+            if !is_finite3(p) {
+                continue;
+            }
+            // -0.0 and 0.0 are the same position.
+            let key = p.map(|v| if v == 0.0 { 0 } else { v.to_bits() });
+            let g = *slot.entry(key).or_insert_with(|| {
+                groups.push(Vec::new());
+                tree.add(&rotate(*p), (groups.len() - 1) as u64);
+                groups.len() - 1
+            });
+            groups[g].push(i);
+        }
+        Knn {
+            tree,
+            rot,
+            groups,
+            points: points.to_vec(),
+        }
+    }
+
+    /// Number of indexed (finite) points.
+    pub fn len(&self) -> usize {
+        self.groups.iter().map(Vec::len).sum()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.groups.is_empty()
+    }
+
+    /// The `k` indexed points nearest to `q` as `(index, squared distance)`, nearest first
+    /// (fewer when fewer are indexed).
+    pub fn nearest(&self, q: P3, k: usize) -> Vec<(usize, f32)> {
+        if k == 0 || self.groups.is_empty() || !is_finite3(&q) {
+            return Vec::new();
+        }
+        // k distinct positions hold at least k points.
+        let r = &self.rot;
+        let rq = [dot(r[0], q), dot(r[1], q), dot(r[2], q)];
+        let found = self.tree.nearest_n::<SquaredEuclidean>(&rq, k);
+        let mut out: Vec<(usize, f32)> = Vec::with_capacity(k);
+        for nb in found {
+            for &i in &self.groups[nb.item as usize] {
+                out.push((i, dist2(self.points[i], q)));
+            }
+        }
+        out.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        out.truncate(k);
+        out
+    }
+}
+
+fn subset(cloud: &PointCloud, keep: &[usize]) -> PointCloud {
+    PointCloud {
+        points: keep.iter().map(|&i| cloud.points[i]).collect(),
+        normals: cloud
+            .normals
+            .as_ref()
+            .filter(|n| n.len() == cloud.points.len())
+            .map(|n| keep.iter().map(|&i| n[i]).collect()),
+        viewpoints: cloud.viewpoints.clone(),
+    }
+}
+
+/// One point per occupied voxel of edge `voxel` (grid anchored at the origin): the centroid of its
+/// points, with their normals averaged and renormalised when the cloud has normals. Voxels come in
+/// the order they are first met. A `voxel` that is not a positive finite number returns the
+/// finite points unchanged.
+pub fn voxel_downsample(cloud: &PointCloud, voxel: f32) -> PointCloud {
+    let finite: Vec<usize> = (0..cloud.points.len())
+        .filter(|&i| is_finite3(&cloud.points[i]))
+        .collect();
+    if !(voxel.is_finite() && voxel > 0.0) {
+        return subset(cloud, &finite);
+    }
+    let normals = cloud
+        .normals
+        .as_ref()
+        .filter(|n| n.len() == cloud.points.len());
+    let mut slot: HashMap<[i64; 3], usize> = HashMap::new();
+    let mut acc: Vec<([f64; 3], [f64; 3], usize)> = Vec::new();
+    for i in finite {
+        let p = cloud.points[i];
+        let key = p.map(|v| (v as f64 / voxel as f64).floor() as i64);
+        let s = *slot.entry(key).or_insert_with(|| {
+            acc.push(([0.0; 3], [0.0; 3], 0));
+            acc.len() - 1
+        });
+        let a = &mut acc[s];
+        for k in 0..3 {
+            a.0[k] += p[k] as f64;
+        }
+        if let Some(n) = normals {
+            for k in 0..3 {
+                a.1[k] += n[i][k] as f64;
+            }
+        }
+        a.2 += 1;
+    }
+    let points = acc
+        .iter()
+        .map(|(s, _, c)| s.map(|v| (v / *c as f64) as f32))
+        .collect();
+    let normals = normals.map(|_| {
+        acc.iter()
+            .map(|(_, n, _)| normalize(n.map(|v| v as f32)))
+            .collect()
+    });
+    PointCloud {
+        points,
+        normals,
+        viewpoints: cloud.viewpoints.clone(),
+    }
+}
+
+/// Removes points whose mean distance to their `k` nearest neighbours exceeds
+/// `mean + std_ratio · std` of that statistic over the cloud (PCL's StatisticalOutlierRemoval).
+/// With `k == 0` or fewer than 2 finite points, the finite points are returned unchanged.
+pub fn remove_statistical_outliers(cloud: &PointCloud, k: usize, std_ratio: f32) -> PointCloud {
+    let finite: Vec<usize> = (0..cloud.points.len())
+        .filter(|&i| is_finite3(&cloud.points[i]))
+        .collect();
+    if k == 0 || finite.len() < 2 || !std_ratio.is_finite() {
+        return subset(cloud, &finite);
+    }
+    let knn = Knn::new(&cloud.points);
+    let mean_d: Vec<f64> = finite
+        .par_iter()
+        .map(|&i| {
+            let nb = knn.nearest(cloud.points[i], k + 1);
+            let ds: Vec<f64> = nb
+                .iter()
+                .filter(|(j, _)| *j != i)
+                .take(k)
+                .map(|(_, d2)| (*d2 as f64).sqrt())
+                .collect();
+            if ds.is_empty() {
+                0.0
+            } else {
+                ds.iter().sum::<f64>() / ds.len() as f64
+            }
+        })
+        .collect();
+    let n = mean_d.len() as f64;
+    let mu = mean_d.iter().sum::<f64>() / n;
+    let var = mean_d.iter().map(|d| (d - mu) * (d - mu)).sum::<f64>() / (n - 1.0).max(1.0);
+    let limit = mu + std_ratio as f64 * var.sqrt();
+    let keep: Vec<usize> = finite
+        .iter()
+        .zip(&mean_d)
+        .filter(|(_, &d)| d <= limit)
+        .map(|(&i, _)| i)
+        .collect();
+    subset(cloud, &keep)
+}
+
+/// Estimates unit normals by PCA over each point's `k` nearest neighbours (itself included;
+/// `k` is raised to at least 3). Orientation: toward the nearest viewpoint when the cloud has
+/// viewpoints; else the sign of the existing normals when present; else away from the centroid.
+/// Non-finite points get a zero normal.
+pub fn estimate_normals(cloud: &mut PointCloud, k: usize) {
+    let k = k.max(3);
+    let knn = Knn::new(&cloud.points);
+    let centroid = crate::geometry::mean(cloud.points.iter().copied().filter(is_finite3));
+    let old = cloud
+        .normals
+        .take()
+        .filter(|n| n.len() == cloud.points.len());
+    let points = &cloud.points;
+    let viewpoints: Vec<P3> = cloud
+        .viewpoints
+        .iter()
+        .copied()
+        .filter(is_finite3)
+        .collect();
+    let normals: Vec<P3> = (0..points.len())
+        .into_par_iter()
+        .map(|i| {
+            let p = points[i];
+            if !is_finite3(&p) {
+                return [0.0; 3];
+            }
+            let nb: Vec<P3> = knn
+                .nearest(p, k)
+                .into_iter()
+                .map(|(j, _)| points[j])
+                .collect();
+            let (_, axes) = pca(&nb);
+            let n = axes[2];
+            let toward = if let Some(v) = viewpoints
+                .iter()
+                .min_by(|a, b| dist2(**a, p).total_cmp(&dist2(**b, p)))
+            {
+                sub(*v, p)
+            } else if let Some(o) = &old {
+                o[i]
+            } else {
+                sub(p, centroid)
+            };
+            if dot(n, toward) < 0.0 {
+                scale(n, -1.0)
+            } else {
+                n
+            }
+        })
+        .collect();
+    cloud.normals = Some(normals);
+}
+
+/// The points with `min <= p <= max` on every axis (normals kept, viewpoints unchanged).
+pub fn crop_box(cloud: &PointCloud, min: P3, max: P3) -> PointCloud {
+    let keep: Vec<usize> = (0..cloud.points.len())
+        .filter(|&i| {
+            let p = cloud.points[i];
+            (0..3).all(|k| p[k] >= min[k] && p[k] <= max[k])
+        })
+        .collect();
+    subset(cloud, &keep)
+}
+
+fn count_inliers(points: &[P3], idx: &[usize], plane: [f32; 4], distance: f32) -> usize {
+    idx.par_iter()
+        .filter(|&&i| {
+            let p = points[i];
+            (dot([plane[0], plane[1], plane[2]], p) + plane[3]).abs() <= distance
+        })
+        .count()
+}
+
+/// Finds the dominant plane by RANSAC (`iterations` random 3-point hypotheses, deterministic per
+/// `seed`; inliers within `distance`), refines it by a least-squares fit to its inliers, and
+/// returns the cloud without those inliers and the plane `[a, b, c, d]` (`a x + b y + c z + d = 0`,
+/// unit normal). The normal points toward the first viewpoint when there is one, else toward the
+/// remaining points. Returns the finite points and `None` when no plane is found (fewer than 3
+/// points, all collinear, `iterations == 0`, or `distance` not positive).
+pub fn remove_plane_ransac(
+    cloud: &PointCloud,
+    distance: f32,
+    iterations: usize,
+    seed: u64,
+) -> (PointCloud, Option<[f32; 4]>) {
+    let pts = &cloud.points;
+    let finite: Vec<usize> = (0..pts.len()).filter(|&i| is_finite3(&pts[i])).collect();
+    if finite.len() < 3 || iterations == 0 || !(distance.is_finite() && distance > 0.0) {
+        return (subset(cloud, &finite), None);
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut best: Option<([f32; 4], usize)> = None;
+    let n = finite.len();
+    for _ in 0..iterations {
+        let a = finite[rng.gen_range(0..n)];
+        let b = finite[rng.gen_range(0..n)];
+        let c = finite[rng.gen_range(0..n)];
+        let nrm = cross(sub(pts[b], pts[a]), sub(pts[c], pts[a]));
+        let len = norm(nrm);
+        if !(len > 1e-12) || !len.is_finite() {
+            continue;
+        }
+        let u = scale(nrm, 1.0 / len);
+        let plane = [u[0], u[1], u[2], -dot(u, pts[a])];
+        let cnt = count_inliers(pts, &finite, plane, distance);
+        if best.map_or(true, |(_, b)| cnt > b) {
+            best = Some((plane, cnt));
+        }
+    }
+    let Some((mut plane, cnt)) = best else {
+        return (subset(cloud, &finite), None);
+    };
+    let on = |plane: [f32; 4], p: P3| {
+        (dot([plane[0], plane[1], plane[2]], p) + plane[3]).abs() <= distance
+    };
+    // Least-squares refinement on the inliers; keep it only if it does not lose inliers.
+    let inl: Vec<P3> = finite
+        .iter()
+        .map(|&i| pts[i])
+        .filter(|&p| on(plane, p))
+        .collect();
+    if inl.len() >= 3 {
+        let (c, axes) = pca(&inl);
+        let u = axes[2];
+        let refined = [u[0], u[1], u[2], -dot(u, c)];
+        if refined.iter().all(|v| v.is_finite())
+            && count_inliers(pts, &finite, refined, distance) >= cnt
+        {
+            plane = refined;
+        }
+    }
+    let keep: Vec<usize> = finite
+        .iter()
+        .copied()
+        .filter(|&i| !on(plane, pts[i]))
+        .collect();
+    let rest = subset(cloud, &keep);
+    let u = [plane[0], plane[1], plane[2]];
+    let toward = match cloud.viewpoints.iter().find(|v| is_finite3(v)) {
+        Some(v) => Some(dot(u, *v) + plane[3]),
+        None if !rest.points.is_empty() => {
+            let m = crate::geometry::mean(rest.points.iter().copied());
+            Some(dot(u, m) + plane[3])
+        }
+        None => None,
+    };
+    if toward.is_some_and(|s| s < 0.0) {
+        plane = plane.map(|v| -v);
+    }
+    (rest, Some(plane))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cloud::io::{load_cloud, load_pcd, sample_mesh, tests::data, LoadOptions, Units};
+
+    fn grid_plane(n: usize, spacing: f32, z: f32) -> Vec<P3> {
+        let mut v = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                v.push([i as f32 * spacing, j as f32 * spacing, z]);
+            }
+        }
+        v
+    }
+
+    fn cloud(points: Vec<P3>) -> PointCloud {
+        PointCloud {
+            points,
+            normals: None,
+            viewpoints: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn knn_matches_brute_force_and_survives_duplicates() {
+        // An exact axis-aligned plane and 100 copies of one point: kiddo's plain tree would panic.
+        let mut pts = grid_plane(40, 0.01, 0.0);
+        pts.extend(std::iter::repeat([0.5, 0.5, 0.5]).take(100));
+        pts.push([f32::NAN, 0.0, 0.0]);
+        let knn = Knn::new(&pts);
+        assert_eq!(knn.len(), pts.len() - 1);
+        for q in [[0.105, 0.2, 0.01], [0.5, 0.5, 0.49], [-1.0, 2.0, 3.0]] {
+            let got = knn.nearest(q, 7);
+            let mut brute: Vec<f32> = pts
+                .iter()
+                .filter(|p| is_finite3(p))
+                .map(|p| dist2(*p, q))
+                .collect();
+            brute.sort_by(f32::total_cmp);
+            let gd: Vec<f32> = got.iter().map(|g| g.1).collect();
+            assert_eq!(gd, brute[..7].to_vec());
+        }
+        assert_eq!(knn.nearest([0.5; 3], 150).len(), 150);
+        let r = rotation();
+        assert!(
+            (norm(r[0]) - 1.0).abs() < 1e-5 && dot(r[0], r[1]).abs() < 1e-5 && r[0][1].abs() > 0.1
+        );
+    }
+
+    #[test]
+    fn voxel_downsample_dense_plane() {
+        // 100 × 100 points over [0, 0.099]² with 1 mm spacing; 1 cm voxels → 10 × 10 cells.
+        // Points sit at voxel centres' offsets 0.0005 so no point lies on a boundary.
+        let mut pts = grid_plane(100, 0.001, 0.0);
+        for p in &mut pts {
+            p[0] += 0.0005;
+            p[1] += 0.0005;
+            p[2] = 0.005;
+        }
+        let mut c = cloud(pts);
+        c.normals = Some(vec![[0.0, 0.0, 2.0]; c.points.len()]);
+        let d = voxel_downsample(&c, 0.01);
+        assert_eq!(d.points.len(), 100);
+        let first = d.points[0];
+        assert!(
+            (first[0] - 0.005).abs() < 1e-6 && (first[1] - 0.005).abs() < 1e-6,
+            "{first:?}"
+        );
+        assert!(d.normals.unwrap().iter().all(|n| *n == [0.0, 0.0, 1.0]));
+        assert_eq!(voxel_downsample(&c, 0.0).points.len(), 10_000);
+        assert_eq!(voxel_downsample(&c, 1.0).points.len(), 1);
+    }
+
+    #[test]
+    fn outliers_removed() {
+        let mut pts = grid_plane(30, 0.002, 0.0);
+        let far = [[1.0, 1.0, 1.0], [-0.5, 0.2, 0.3], [0.03, 0.03, 0.4]];
+        pts.extend(far);
+        let c = remove_statistical_outliers(&cloud(pts), 8, 1.0);
+        assert_eq!(c.points.len(), 900);
+        assert!(far.iter().all(|f| !c.points.contains(f)));
+        assert_eq!(
+            remove_statistical_outliers(&cloud(vec![[0.0; 3]]), 8, 1.0)
+                .points
+                .len(),
+            1
+        );
+    }
+
+    #[test]
+    fn normals_sphere_and_viewpoint() {
+        let mesh = crate::cloud::io::tests::sphere(3, false);
+        let s = sample_mesh(&mesh, 2000, 5).unwrap();
+        // No viewpoint, no normals: away from the centroid.
+        let mut c = cloud(s.points.clone());
+        estimate_normals(&mut c, 12);
+        let ns = c.normals.as_ref().unwrap();
+        let good = c
+            .points
+            .iter()
+            .zip(ns)
+            .filter(|(p, n)| dot(normalize(**p), **n) > 0.9)
+            .count();
+        assert!(good > 1950, "{good}");
+        // Existing normals keep their sign (here: all inward).
+        let mut c = cloud(s.points.clone());
+        c.normals = Some(
+            s.normals
+                .as_ref()
+                .unwrap()
+                .iter()
+                .map(|n| scale(*n, -1.0))
+                .collect(),
+        );
+        estimate_normals(&mut c, 12);
+        let inward = c
+            .points
+            .iter()
+            .zip(c.normals.as_ref().unwrap())
+            .filter(|(p, n)| dot(**p, **n) < 0.0)
+            .count();
+        assert!(inward > 1950, "{inward}");
+        // A plane at z = 1 seen from the origin: normals point to -z, toward the camera.
+        let mut c = cloud(grid_plane(20, 0.01, 1.0));
+        c.viewpoints = vec![[0.0; 3]];
+        estimate_normals(&mut c, 8);
+        assert!(c.normals.unwrap().iter().all(|n| n[2] < -0.999));
+        // Real scan: GPD table_mug (camera frame) normals face the camera.
+        let mut t = load_pcd(data("scenes/gpd/table_mug.pcd")).unwrap();
+        t = voxel_downsample(&t, 0.01);
+        estimate_normals(&mut t, 10);
+        let ns = t.normals.as_ref().unwrap();
+        assert!(t.points.iter().zip(ns).all(|(p, n)| dot(*p, *n) <= 0.0));
+    }
+
+    #[test]
+    fn crop_keeps_inside() {
+        let mut c = cloud(vec![
+            [0.0; 3],
+            [1.0, 1.0, 1.0],
+            [0.5, 0.5, 0.5],
+            [2.0, 0.0, 0.0],
+        ]);
+        c.normals = Some(vec![[0.0, 0.0, 1.0]; 4]);
+        let k = crop_box(&c, [0.0; 3], [1.0; 3]);
+        assert_eq!(k.points, vec![[0.0; 3], [1.0, 1.0, 1.0], [0.5, 0.5, 0.5]]);
+        assert_eq!(k.normals.unwrap().len(), 3);
+    }
+
+    #[test]
+    fn ransac_removes_table_keeps_object() {
+        // A noisy 50 cm table at z = 0.8 (camera looking down +z) and a 4 cm box of points on it.
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut pts: Vec<P3> = (0..4000)
+            .map(|_| {
+                [
+                    rng.gen_range(-0.25..0.25),
+                    rng.gen_range(-0.25..0.25),
+                    0.8 + rng.gen_range(-0.002..0.002),
+                ]
+            })
+            .collect();
+        let object: Vec<P3> = (0..600)
+            .map(|_| {
+                [
+                    rng.gen_range(-0.02..0.02),
+                    rng.gen_range(-0.02..0.02),
+                    rng.gen_range(0.74..0.79),
+                ]
+            })
+            .collect();
+        pts.extend(&object);
+        let mut c = cloud(pts);
+        c.viewpoints = vec![[0.0; 3]];
+        let (rest, plane) = remove_plane_ransac(&c, 0.005, 200, 1);
+        let plane = plane.expect("plane");
+        assert!(plane[2] < -0.999, "{plane:?}"); // normal toward the camera
+        assert!((plane[3] - 0.8).abs() < 0.003, "{plane:?}");
+        assert!(
+            rest.points.len() >= 550 && rest.points.len() <= 600,
+            "{}",
+            rest.points.len()
+        );
+        assert!(rest.points.iter().all(|p| p[2] < 0.795));
+        // Degenerate inputs.
+        assert!(remove_plane_ransac(&cloud(vec![[0.0; 3]; 2]), 0.01, 10, 0)
+            .1
+            .is_none());
+        let line: Vec<P3> = (0..10).map(|i| [i as f32, 0.0, 0.0]).collect();
+        assert!(remove_plane_ransac(&cloud(line), 0.01, 10, 0).1.is_none());
+        // Deterministic per seed.
+        assert_eq!(
+            remove_plane_ransac(&c, 0.005, 50, 4),
+            remove_plane_ransac(&c, 0.005, 50, 4)
+        );
+    }
+
+    #[test]
+    fn ransac_on_real_table_scene() {
+        let (c, _) = load_cloud(
+            &data("scenes/gpd/table_mug.pcd"),
+            &LoadOptions {
+                units: Units::Metres,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let c = voxel_downsample(&c, 0.005);
+        let (rest, plane) = remove_plane_ransac(&c, 0.01, 300, 0);
+        assert!(plane.is_some());
+        assert!(
+            rest.points.len() < c.points.len() / 2,
+            "{} of {}",
+            rest.points.len(),
+            c.points.len()
+        );
+        assert!(!rest.points.is_empty());
+    }
+}

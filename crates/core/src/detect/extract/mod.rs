@@ -1,0 +1,196 @@
+//! Cutting patches out of a real cloud in the layout of [`PatchSpec`] — the step zero-shot transfer
+//! hinges on: a patch cut here must look like a synthetic patch of the same surface.
+use super::spatial::CloudIndex;
+use crate::cloud::PointCloud;
+use crate::geometry::{add, any_perpendicular, cross, dot, pca, scale, sub, P3};
+use crate::patch::{Patch, PatchSpec};
+use kiddo5::immutable::float::kdtree::ImmutableKdTree;
+use kiddo5::SquaredEuclidean;
+use nalgebra::{Matrix3, Vector3};
+use std::num::NonZeroUsize;
+
+/// How a patch is cut.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExtractMode {
+    /// Physical extent (default): the surface around the contact is resampled onto the spec's
+    /// grid in the contact's tangent plane — same side, spacing and order as the generator's
+    /// patches whatever the cloud's density.
+    Extent,
+    /// The thesis: the `spec.points()` nearest cloud points, laid out as rows of the grid by
+    /// tangent-plane coordinates. Its physical size follows the cloud's density.
+    Nearest,
+}
+
+/// Neighbours of a grid node whose heights are fitted by a plane to resample the node.
+const FIT_NEIGHBOURS: usize = 8;
+/// A patch whose grid is covered by real points on less than this fraction is refused (the
+/// contact sits on the cloud's border, where half the patch would be invented).
+const MIN_COVERAGE: f32 = 0.7;
+
+pub struct PatchExtractor {
+    pub spec: PatchSpec,
+    pub mode: ExtractMode,
+}
+
+impl PatchExtractor {
+    pub fn new(spec: PatchSpec, mode: ExtractMode) -> Self {
+        Self { spec, mode }
+    }
+
+    /// The patch around cloud point `centre` (whose normal orients it), or `None` where the cloud
+    /// has too few points there. `cloud.normals` must be set.
+    pub fn extract(&self, cloud: &PointCloud, index: &CloudIndex, centre: usize) -> Option<Patch> {
+        let normals = cloud.normals.as_ref()?;
+        let c = cloud.points[centre];
+        let outward = normals[centre];
+        match self.mode {
+            ExtractMode::Extent => self.extent_patch(cloud, index, c, outward),
+            ExtractMode::Nearest => self.nearest_patch(cloud, index, c, outward),
+        }
+    }
+
+    /// Tangent frame at `c`: a PCA plane of the points within half the patch side, signed by `outward`.
+    fn frame(&self, cloud: &PointCloud, idx: &[usize], outward: P3) -> Option<[P3; 3]> {
+        if idx.len() < 3 {
+            return None;
+        }
+        let pts: Vec<P3> = idx.iter().map(|&i| cloud.points[i]).collect();
+        let n = pca(&pts).1[2];
+        let n = if dot(n, outward) < 0.0 {
+            scale(n, -1.0)
+        } else {
+            n
+        };
+        let e1 = any_perpendicular(n);
+        Some([e1, cross(n, e1), n])
+    }
+
+    fn extent_patch(
+        &self,
+        cloud: &PointCloud,
+        index: &CloudIndex,
+        c: P3,
+        outward: P3,
+    ) -> Option<Patch> {
+        let spec = &self.spec;
+        let half = spec.side / 2.0;
+        let [e1, e2, n] = self.frame(cloud, &index.within(&c, half), outward)?;
+        // Everything that can land on the grid: the square's corners are √2·half away.
+        let near = index.within(&c, half * 1.5);
+        let local: Vec<P3> = near
+            .iter()
+            .map(|&i| {
+                let d = sub(cloud.points[i], c);
+                [dot(d, e1), dot(d, e2), dot(d, n)]
+            })
+            // Points folding back behind the surface (the far side of a thin part) are not this patch.
+            .filter(|p| p[2].abs() < half)
+            .collect();
+        if local.len() < FIT_NEIGHBOURS {
+            return None;
+        }
+        let uv: Vec<[f32; 2]> = local.iter().map(|p| [p[0], p[1]]).collect();
+        let tree: ImmutableKdTree<f32, u32, 2, 32> = ImmutableKdTree::new_from_slice(&uv);
+        // A node counts as covered when a real point lies within one cloud spacing of it.
+        let reach = (spec.spacing() * 1.5).max(self.cloud_spacing(&tree, &uv) * 1.5);
+        let mut covered = 0usize;
+        let xyz: Vec<P3> = (0..spec.points())
+            .map(|k| {
+                let (u, v) = spec.uv(k);
+                let nb = tree.nearest_n::<SquaredEuclidean>(
+                    &[u, v],
+                    NonZeroUsize::new(FIT_NEIGHBOURS).unwrap(),
+                );
+                if nb[0].distance.sqrt() <= reach {
+                    covered += 1;
+                }
+                let h = local_height(&local, &nb, u, v);
+                add(add(c, add(scale(e1, u), scale(e2, v))), scale(n, h))
+            })
+            .collect();
+        if (covered as f32) < MIN_COVERAGE * spec.points() as f32 {
+            return None;
+        }
+        Some(Patch::from_grid(&xyz, spec, n))
+    }
+
+    /// Median distance between neighbouring cloud points in the tangent plane.
+    fn cloud_spacing(&self, tree: &ImmutableKdTree<f32, u32, 2, 32>, uv: &[[f32; 2]]) -> f32 {
+        let step = (uv.len() / 64).max(1);
+        let mut d: Vec<f32> = uv
+            .iter()
+            .step_by(step)
+            .filter_map(|p| {
+                tree.nearest_n::<SquaredEuclidean>(p, NonZeroUsize::new(2).unwrap())
+                    .get(1)
+                    .map(|n| n.distance.sqrt())
+            })
+            .collect();
+        if d.is_empty() {
+            return 0.0;
+        }
+        d.sort_by(f32::total_cmp);
+        d[d.len() / 2]
+    }
+
+    fn nearest_patch(
+        &self,
+        cloud: &PointCloud,
+        index: &CloudIndex,
+        c: P3,
+        outward: P3,
+    ) -> Option<Patch> {
+        let spec = &self.spec;
+        if index.len() < spec.points() {
+            return None;
+        }
+        let near = index.nearest(&c, spec.points());
+        let [e1, e2, n] = self.frame(cloud, &near, outward)?;
+        let mut local: Vec<(f32, f32, P3)> = near
+            .iter()
+            .map(|&i| {
+                let d = sub(cloud.points[i], c);
+                (dot(d, e1), dot(d, e2), cloud.points[i])
+            })
+            .collect();
+        // Rows by v, each row by u: the row-major order of the spec.
+        local.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let mut xyz = Vec::with_capacity(spec.points());
+        for row in local.chunks_mut(spec.grid) {
+            row.sort_by(|a, b| a.0.total_cmp(&b.0));
+            xyz.extend(row.iter().map(|r| r.2));
+        }
+        Some(Patch::from_grid(&xyz, spec, n))
+    }
+}
+
+/// Height of the surface at `(u, v)`: a least-squares plane `h = a + b·du + c·dv` through the
+/// neighbours (exact on locally planar surfaces, unlike inverse-distance weighting, which flattens
+/// slopes); inverse-distance weighting where the neighbours are collinear.
+fn local_height(local: &[P3], nb: &[kiddo5::NearestNeighbour<f32, u32>], u: f32, v: f32) -> f32 {
+    let mut m = Matrix3::<f64>::zeros();
+    let mut r = Vector3::<f64>::zeros();
+    for q in nb {
+        let p = local[q.item as usize];
+        let x = Vector3::new(1.0, (p[0] - u) as f64, (p[1] - v) as f64);
+        m += x * x.transpose();
+        r += x * p[2] as f64;
+    }
+    if let Some(sol) = m
+        .try_inverse()
+        .map(|inv| inv * r)
+        .filter(|s| s[0].is_finite() && m.determinant().abs() > 1e-24)
+    {
+        return sol[0] as f32;
+    }
+    let (mut wsum, mut h) = (0.0f32, 0.0f32);
+    for q in nb {
+        let w = 1.0 / (q.distance + 1e-10);
+        wsum += w;
+        h += w * local[q.item as usize][2];
+    }
+    h / wsum
+}
+
+#[cfg(test)]
+mod tests;

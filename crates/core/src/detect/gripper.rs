@@ -1,0 +1,114 @@
+//! The gripper as data: a TOML file or a preset, applied at detection time (never in the weights).
+use crate::{CoreError, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gripper {
+    pub name: String,
+    pub min_opening_m: f32,
+    pub max_opening_m: f32,
+    /// Finger extent across the closing axis.
+    pub finger_width_m: f32,
+    /// Finger extent along the closing axis.
+    pub finger_thickness_m: f32,
+    /// Finger length along the approach direction.
+    pub finger_depth_m: f32,
+    pub palm_depth_m: f32,
+    pub palm_width_m: f32,
+}
+
+const PRESETS: [(&str, &str); 3] = [
+    ("piper", include_str!("../../../../grippers/piper.toml")),
+    ("franka", include_str!("../../../../grippers/franka.toml")),
+    (
+        "robotiq-2f85",
+        include_str!("../../../../grippers/robotiq-2f85.toml"),
+    ),
+];
+
+impl Gripper {
+    /// A preset name (`piper`, `franka`, `robotiq-2f85`) or a path to a TOML file.
+    pub fn load(name_or_path: &str) -> Result<Self> {
+        if let Some((_, text)) = PRESETS.iter().find(|(n, _)| *n == name_or_path) {
+            return Self::parse(text, Path::new(name_or_path));
+        }
+        let path = Path::new(name_or_path);
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            CoreError::file(
+                path,
+                format!(
+                    "not a gripper preset (piper, franka, robotiq-2f85) nor a readable file: {e}"
+                ),
+            )
+        })?;
+        Self::parse(&text, path)
+    }
+
+    pub fn parse(text: &str, path: &Path) -> Result<Self> {
+        let g: Gripper = toml::from_str(text)
+            .map_err(|e| CoreError::file(path, format!("bad gripper file: {e}")))?;
+        g.validate().map_err(|m| CoreError::file(path, m))?;
+        Ok(g)
+    }
+
+    fn validate(&self) -> std::result::Result<(), String> {
+        let dims = [
+            ("finger_width_m", self.finger_width_m),
+            ("finger_thickness_m", self.finger_thickness_m),
+            ("finger_depth_m", self.finger_depth_m),
+            ("palm_depth_m", self.palm_depth_m),
+            ("palm_width_m", self.palm_width_m),
+            ("max_opening_m", self.max_opening_m),
+        ];
+        for (name, v) in dims {
+            if !(v.is_finite() && v > 0.0 && v < 1.0) {
+                return Err(format!("{name} must be in (0, 1) m, got {v}"));
+            }
+        }
+        if !(self.min_opening_m.is_finite()
+            && self.min_opening_m >= 0.0
+            && self.min_opening_m < self.max_opening_m)
+        {
+            return Err(format!(
+                "min_opening_m ({}) must be ≥ 0 and below max_opening_m ({})",
+                self.min_opening_m, self.max_opening_m
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_load() {
+        for (n, _) in PRESETS {
+            assert_eq!(Gripper::load(n).unwrap().name, n);
+        }
+        assert_eq!(Gripper::load("piper").unwrap().max_opening_m, 0.08);
+    }
+
+    #[test]
+    fn impossible_values_are_refused() {
+        let bad = PRESETS[0]
+            .1
+            .replace("min_opening_m = 0.020", "min_opening_m = 0.2");
+        assert!(Gripper::parse(&bad, Path::new("g.toml"))
+            .unwrap_err()
+            .to_string()
+            .contains("min_opening_m"));
+        let bad = PRESETS[0]
+            .1
+            .replace("finger_depth_m = 0.040", "finger_depth_m = -1");
+        assert!(Gripper::parse(&bad, Path::new("g.toml")).is_err());
+        assert!(Gripper::parse("name = 3", Path::new("g.toml"))
+            .unwrap_err()
+            .to_string()
+            .contains("g.toml"));
+        assert!(Gripper::load("/nonexistent/g.toml").is_err());
+    }
+}

@@ -1,0 +1,12 @@
+//! Detection on a real point cloud, stage by stage: contact sampling, patch extraction, pair
+//! scoring, NMS, grasp poses (DESIGN.md data flow).
+pub mod extract;
+pub mod gripper;
+pub mod nms;
+pub mod output;
+pub mod pipeline;
+pub mod pose;
+pub mod sampling;
+pub mod spatial;
+
+pub use extract::{ExtractMode, PatchExtractor};

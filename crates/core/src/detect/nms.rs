@@ -1,0 +1,113 @@
+//! Non-maximum suppression of candidate pairs, exactly as METHOD.md §5.
+use crate::geometry::{norm, sub, P3};
+
+/// A scored ordered pair of contact indices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    pub i: usize,
+    pub j: usize,
+    /// Grasp probability (higher is better).
+    pub score: f32,
+}
+
+/// Keeps the best candidates; a later `(i, j)` is suppressed by a kept `(p, q)` when it is the
+/// same pair in either order, or when both contacts overlap in either pairing, overlap meaning
+/// `‖ci − cp‖ < β (ri + rp)`. Candidates sharing only one contact survive. Returns the kept
+/// candidates, best first (ties broken by input order).
+pub fn suppress(cands: &[Candidate], centres: &[P3], radii: &[f32], beta: f32) -> Vec<Candidate> {
+    let mut order: Vec<usize> = (0..cands.len()).collect();
+    order.sort_by(|&a, &b| cands[b].score.total_cmp(&cands[a].score).then(a.cmp(&b)));
+    let overlap =
+        |a: usize, b: usize| norm(sub(centres[a], centres[b])) < beta * (radii[a] + radii[b]);
+    let mut kept: Vec<Candidate> = Vec::new();
+    for &k in &order {
+        let c = cands[k];
+        let suppressed = kept.iter().any(|m| {
+            let same = (c.i == m.i && c.j == m.j) || (c.i == m.j && c.j == m.i);
+            same || (overlap(c.i, m.i) && overlap(c.j, m.j))
+                || (overlap(c.i, m.j) && overlap(c.j, m.i))
+        });
+        if !suppressed {
+            kept.push(c);
+        }
+    }
+    kept
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Contacts 0–1 at one end, 2–3 at the other, 4 far away; radius 10 mm each (β = 0.5 → overlap
+    /// below 10 mm).
+    fn scene() -> (Vec<P3>, Vec<f32>) {
+        let c = vec![
+            [0.0, 0.0, 0.0],
+            [0.005, 0.0, 0.0],
+            [0.05, 0.0, 0.0],
+            [0.055, 0.0, 0.0],
+            [0.0, 0.2, 0.0],
+        ];
+        (c, vec![0.01; 5])
+    }
+    fn cand(i: usize, j: usize, score: f32) -> Candidate {
+        Candidate { i, j, score }
+    }
+
+    #[test]
+    fn the_same_pair_is_suppressed() {
+        let (c, r) = scene();
+        let kept = suppress(&[cand(0, 2, 0.9), cand(0, 2, 0.8)], &c, &r, 0.5);
+        assert_eq!(kept, vec![cand(0, 2, 0.9)]);
+    }
+
+    #[test]
+    fn the_reversed_pair_is_suppressed() {
+        let (c, r) = scene();
+        let kept = suppress(&[cand(2, 0, 0.7), cand(0, 2, 0.9)], &c, &r, 0.5);
+        assert_eq!(kept, vec![cand(0, 2, 0.9)]);
+    }
+
+    #[test]
+    fn both_contacts_overlapping_suppress() {
+        let (c, r) = scene();
+        let kept = suppress(&[cand(0, 2, 0.9), cand(1, 3, 0.8)], &c, &r, 0.5);
+        assert_eq!(kept, vec![cand(0, 2, 0.9)]);
+    }
+
+    #[test]
+    fn both_contacts_overlapping_in_swapped_pairing_suppress() {
+        let (c, r) = scene();
+        let kept = suppress(&[cand(0, 2, 0.9), cand(3, 1, 0.8)], &c, &r, 0.5);
+        assert_eq!(kept, vec![cand(0, 2, 0.9)]);
+    }
+
+    #[test]
+    fn sharing_one_contact_survives() {
+        let (c, r) = scene();
+        let kept = suppress(
+            &[cand(0, 2, 0.9), cand(0, 4, 0.8), cand(1, 4, 0.7)],
+            &c,
+            &r,
+            0.5,
+        );
+        // (0,4) shares contact 0 with (0,2) but its other end is far: kept. (1,4) overlaps (0,4) at
+        // both ends (1≈0, 4=4): suppressed.
+        assert_eq!(kept, vec![cand(0, 2, 0.9), cand(0, 4, 0.8)]);
+    }
+
+    #[test]
+    fn overlap_needs_beta_times_the_radii() {
+        let (c, _) = scene();
+        // With 2 mm radii, 5 mm apart is no overlap (β(ri + rj) = 2 mm).
+        let kept = suppress(&[cand(0, 2, 0.9), cand(1, 3, 0.8)], &c, &[0.002; 5], 0.5);
+        assert_eq!(kept.len(), 2);
+    }
+
+    #[test]
+    fn best_first_regardless_of_input_order() {
+        let (c, r) = scene();
+        let kept = suppress(&[cand(1, 3, 0.5), cand(0, 2, 0.9)], &c, &r, 0.5);
+        assert_eq!(kept, vec![cand(0, 2, 0.9)]);
+    }
+}

@@ -1,0 +1,167 @@
+//! What `detect` writes: JSON (the documented schema), a graspnetAPI GraspGroup `.npy`, and a PLY
+//! of the cloud with gripper markers coloured by score. Everything is encoded in memory first and
+//! then written atomically, so an error never leaves a partial file.
+use super::gripper::Gripper;
+use super::pipeline::{DetectStats, Grasp};
+use super::pose::{gripper_boxes, TIP_BEYOND_CONTACTS};
+use crate::cloud::PointCloud;
+use crate::geometry::{add, scale, P3};
+use crate::{CoreError, Result};
+use npyz::WriterBuilder;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Version tag of the JSON schema below.
+pub const SCHEMA: &str = "rcvgrasp.grasps/1";
+
+/// The JSON document. See README "Output schema".
+#[derive(Serialize)]
+pub struct GraspReport<'a> {
+    pub schema: &'static str,
+    /// The frame every position and rotation is in.
+    pub frame: String,
+    pub units: &'static str,
+    pub score: &'static str,
+    pub rotation_convention: &'static str,
+    pub quaternion_order: &'static str,
+    pub inputs: Vec<String>,
+    pub scorer: String,
+    pub gripper: &'a Gripper,
+    pub grasps: &'a [Grasp],
+    pub stats: &'a DetectStats,
+}
+
+impl<'a> GraspReport<'a> {
+    pub fn new(
+        frame: String,
+        inputs: Vec<String>,
+        scorer: String,
+        gripper: &'a Gripper,
+        grasps: &'a [Grasp],
+        stats: &'a DetectStats,
+    ) -> Self {
+        Self {
+            schema: SCHEMA,
+            frame,
+            units: "metres",
+            score: "grasp probability in [0, 1]: higher is better (the thesis' internal label 0 = graspable is mapped)",
+            rotation_convention: "3x3 row-major; columns are the approach direction (x), the closing axis from contact 1 to contact 2 (y) and x × y (z)",
+            quaternion_order: "x y z w",
+            inputs,
+            scorer,
+            gripper,
+            grasps,
+            stats,
+        }
+    }
+}
+
+/// GraspGroup rows (graspnetAPI): score, width, height, depth, rotation (9, row-major),
+/// translation (3), object id (−1).
+pub fn graspgroup_npy(grasps: &[Grasp], gripper: &Gripper) -> Result<Vec<u8>> {
+    let mut buf = Vec::new();
+    let io = |e: std::io::Error| CoreError::Input(format!("cannot encode GraspGroup: {e}"));
+    {
+        let mut w = npyz::WriteOptions::new()
+            .default_dtype()
+            .shape(&[grasps.len() as u64, 17])
+            .writer(&mut buf)
+            .begin_nd()
+            .map_err(io)?;
+        for g in grasps {
+            let mut row = vec![
+                g.score,
+                g.width,
+                gripper.finger_width_m,
+                TIP_BEYOND_CONTACTS,
+            ];
+            row.extend(g.rotation.iter().flatten());
+            row.extend(g.position);
+            row.push(-1.0);
+            w.extend(row).map_err(io)?;
+        }
+        w.finish().map_err(io)?;
+    }
+    Ok(buf)
+}
+
+/// Red (score 0.5) to green (score 1).
+fn colour(score: f32) -> [u8; 3] {
+    let t = ((score - 0.5) * 2.0).clamp(0.0, 1.0);
+    [(255.0 * (1.0 - t)) as u8, (255.0 * t) as u8, 40]
+}
+
+/// Points along the edges of each gripper box, in the cloud's frame.
+fn marker_points(g: &Grasp, gripper: &Gripper) -> Vec<P3> {
+    let axes = [0, 1, 2].map(|c| [g.rotation[0][c], g.rotation[1][c], g.rotation[2][c]]);
+    let to_world = |l: P3| {
+        add(
+            g.position,
+            add(
+                add(scale(axes[0], l[0]), scale(axes[1], l[1])),
+                scale(axes[2], l[2]),
+            ),
+        )
+    };
+    let mut out = Vec::new();
+    for (lo, hi) in gripper_boxes(gripper, g.width) {
+        for edge in 0..12 {
+            // The 12 edges of a box: 4 along each axis.
+            let (axis, a, b) = (edge / 4, edge % 2, (edge / 2) % 2);
+            let (o1, o2) = ((axis + 1) % 3, (axis + 2) % 3);
+            for s in 0..=20 {
+                let mut p = [0.0; 3];
+                p[axis] = lo[axis] + (hi[axis] - lo[axis]) * s as f32 / 20.0;
+                p[o1] = if a == 0 { lo[o1] } else { hi[o1] };
+                p[o2] = if b == 0 { lo[o2] } else { hi[o2] };
+                out.push(to_world(p));
+            }
+        }
+    }
+    out
+}
+
+/// ASCII PLY: the cloud in grey, then each grasp's gripper outline coloured by its score.
+pub fn markers_ply(cloud: &PointCloud, grasps: &[Grasp], gripper: &Gripper) -> Vec<u8> {
+    let mut rows: Vec<(P3, [u8; 3])> = cloud.points.iter().map(|p| (*p, [160, 160, 160])).collect();
+    for g in grasps {
+        let c = colour(g.score);
+        rows.extend(marker_points(g, gripper).into_iter().map(|p| (p, c)));
+    }
+    let mut s = String::with_capacity(rows.len() * 40);
+    let _ = write!(
+        s,
+        "ply\nformat ascii 1.0\ncomment rcvgrasp grasps: cloud grey, grippers red (0.5) to green (1.0)\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n",
+        rows.len()
+    );
+    for (p, c) in rows {
+        let _ = writeln!(s, "{} {} {} {} {} {}", p[0], p[1], p[2], c[0], c[1], c[2]);
+    }
+    s.into_bytes()
+}
+
+/// Writes every `(path, bytes)` only after checking that each destination folder exists, each via
+/// a temporary file and a rename.
+pub fn write_all(files: &[(&Path, Vec<u8>)]) -> Result<()> {
+    for (path, _) in files {
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            return Err(CoreError::file(
+                path,
+                "cannot write: its folder does not exist",
+            ));
+        }
+    }
+    for (path, bytes) in files {
+        let tmp = path.with_extension("tmp-rcvgrasp");
+        if let Err(e) = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path)) {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(CoreError::file(path, format!("cannot write: {e}")));
+        }
+    }
+    Ok(())
+}

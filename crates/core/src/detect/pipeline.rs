@@ -1,0 +1,291 @@
+//! `detect`: cloud in, ranked collision-checked grasps out, with per-stage timings.
+use super::extract::{ExtractMode, PatchExtractor};
+use super::gripper::Gripper;
+use super::nms::{suppress, Candidate};
+use super::pose::grasp_pose;
+use super::sampling::{sample_centres, Sampling};
+use super::spatial::CloudIndex;
+use crate::cloud::preprocess::{
+    crop_box, estimate_normals, remove_plane_ransac, remove_statistical_outliers, voxel_downsample,
+};
+use crate::cloud::PointCloud;
+use crate::geometry::{add, mean, norm, normalize, scale, sub, P3};
+use crate::patch::{Patch, PatchSpec};
+use crate::scorer::PairScorer;
+use crate::{CoreError, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+#[derive(Clone, Debug)]
+pub struct Preprocess {
+    /// Voxel edge for down-sampling (m).
+    pub voxel: Option<f32>,
+    /// Statistical outlier removal: `(k, std ratio)`.
+    pub outliers: Option<(usize, f32)>,
+    /// Neighbours for PCA normals (re-estimated unless the input carried normals).
+    pub normal_k: usize,
+    pub crop: Option<(P3, P3)>,
+    /// Remove the dominant plane (table) with this RANSAC inlier distance (m).
+    pub remove_plane: Option<f32>,
+}
+
+impl Default for Preprocess {
+    fn default() -> Self {
+        Self {
+            voxel: Some(0.001),
+            outliers: Some((16, 2.5)),
+            normal_k: 30,
+            crop: None,
+            remove_plane: None,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct DetectConfig {
+    pub preprocess: Preprocess,
+    pub samples: usize,
+    pub sampling: Sampling,
+    pub seed: u64,
+    pub extract: ExtractMode,
+    pub threshold: f32,
+    /// NMS overlap factor β and the neighbour count whose distance is a patch's radius.
+    pub beta: f32,
+    pub radius_k: usize,
+    pub top_k: usize,
+    /// Score every ordered pair (the thesis protocol) instead of only those the gripper spans.
+    pub all_pairs: bool,
+    pub approach_steps: usize,
+}
+
+impl Default for DetectConfig {
+    fn default() -> Self {
+        Self {
+            preprocess: Preprocess::default(),
+            samples: 200,
+            sampling: Sampling::Farthest,
+            seed: 0,
+            extract: ExtractMode::Extent,
+            threshold: 0.5,
+            beta: 0.5,
+            radius_k: 1024,
+            top_k: 10,
+            all_pairs: false,
+            approach_steps: 24,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Grasp {
+    /// Grasp probability from the scorer: higher is better.
+    pub score: f32,
+    pub position: P3,
+    pub rotation: [[f32; 3]; 3],
+    pub quaternion: [f32; 4],
+    pub width: f32,
+    pub approach: P3,
+    pub contacts: [P3; 2],
+    pub contact_normals: [P3; 2],
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct DetectStats {
+    pub points_in: usize,
+    pub points_used: usize,
+    pub samples: usize,
+    pub patches: usize,
+    pub pairs_total: usize,
+    pub pairs_scored: usize,
+    pub pairs_graspable: usize,
+    pub after_nms: usize,
+    pub collision_free: usize,
+    pub timings_ms: BTreeMap<String, f64>,
+}
+
+pub struct Detection {
+    pub grasps: Vec<Grasp>,
+    pub stats: DetectStats,
+    /// The cloud after preprocessing (with normals), in the input frame.
+    pub cloud: PointCloud,
+    /// Every graspable candidate after NMS, before pose search (for evaluation).
+    pub kept: Vec<Candidate>,
+    pub centres: Vec<P3>,
+    pub patches: Vec<Patch>,
+}
+
+struct Clock(BTreeMap<String, f64>, Instant);
+impl Clock {
+    fn lap(&mut self, stage: &str) {
+        self.0
+            .insert(stage.to_string(), self.1.elapsed().as_secs_f64() * 1e3);
+        self.1 = Instant::now();
+    }
+}
+
+/// Runs the whole pipeline.
+pub fn detect(
+    cloud: PointCloud,
+    spec: &PatchSpec,
+    gripper: &Gripper,
+    scorer: &dyn PairScorer,
+    cfg: &DetectConfig,
+) -> Result<Detection> {
+    if cloud.points.is_empty() {
+        return Err(CoreError::Input("the point cloud is empty".into()));
+    }
+    if let Some(i) = cloud
+        .points
+        .iter()
+        .position(|p| p.iter().any(|v| !v.is_finite()))
+    {
+        return Err(CoreError::Input(format!(
+            "point {i} has a non-finite coordinate"
+        )));
+    }
+    let mut clock = Clock(BTreeMap::new(), Instant::now());
+    let mut stats = DetectStats {
+        points_in: cloud.points.len(),
+        ..Default::default()
+    };
+    let pre = &cfg.preprocess;
+    let had_normals = cloud.normals.is_some();
+    let mut c = cloud;
+    if let Some((lo, hi)) = pre.crop {
+        c = crop_box(&c, lo, hi);
+    }
+    if let Some(v) = pre.voxel {
+        c = voxel_downsample(&c, v);
+    }
+    if let Some((k, r)) = pre.outliers {
+        c = remove_statistical_outliers(&c, k, r);
+    }
+    if let Some(d) = pre.remove_plane {
+        c = remove_plane_ransac(&c, d, 500, cfg.seed).0;
+    }
+    clock.lap("preprocess");
+    if c.points.len() < 50 {
+        return Err(CoreError::Input(format!(
+            "only {} points are left after preprocessing; a patch needs a few hundred",
+            c.points.len()
+        )));
+    }
+    if !had_normals {
+        estimate_normals(&mut c, pre.normal_k);
+    }
+    clock.lap("normals");
+    stats.points_used = c.points.len();
+
+    let index = CloudIndex::new(&c.points);
+    let picks = sample_centres(&c.points, cfg.samples, cfg.sampling, cfg.seed);
+    stats.samples = picks.len();
+    clock.lap("sampling");
+    let extractor = PatchExtractor::new(*spec, cfg.extract);
+    let cut: Vec<(usize, Patch)> = picks
+        .par_iter()
+        .filter_map(|&i| extractor.extract(&c, &index, i).map(|p| (i, p)))
+        .collect();
+    let (idx, patches): (Vec<usize>, Vec<Patch>) = cut.into_iter().unzip();
+    stats.patches = patches.len();
+    if patches.len() < 2 {
+        return Err(CoreError::Input(format!(
+            "only {} of {} sampled contacts have enough surface around them for a {:.0} mm patch",
+            patches.len(),
+            picks.len(),
+            spec.side * 1e3
+        )));
+    }
+    let centres: Vec<P3> = patches.iter().map(|p| p.centre(spec)).collect();
+    let radii: Vec<f32> = idx
+        .iter()
+        .map(|&i| index.kth_distance(&c.points[i], cfg.radius_k))
+        .collect();
+    clock.lap("patches");
+
+    let n = patches.len();
+    stats.pairs_total = n * (n - 1);
+    // The gripper spans contacts between its openings (with a patch of slack for estimation error).
+    let slack = spec.side / 4.0;
+    let pairs: Vec<(usize, usize)> = (0..n)
+        .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+        .filter(|&(i, j)| {
+            let d = norm(sub(centres[j], centres[i]));
+            cfg.all_pairs
+                || (d >= gripper.min_opening_m - slack && d <= gripper.max_opening_m + slack)
+        })
+        .collect();
+    stats.pairs_scored = pairs.len();
+    let scores = scorer.score_candidates(&patches, &pairs)?;
+    clock.lap("scoring");
+
+    let graspable: Vec<Candidate> = pairs
+        .iter()
+        .zip(&scores)
+        .filter(|(_, &s)| s > cfg.threshold)
+        .map(|(&(i, j), &score)| Candidate { i, j, score })
+        .collect();
+    stats.pairs_graspable = graspable.len();
+    let kept = suppress(&graspable, &centres, &radii, cfg.beta);
+    stats.after_nms = kept.len();
+    clock.lap("nms");
+
+    let centroid = mean(c.points.iter().copied());
+    let normal_of = |k: usize| patches[k].plane_normal();
+    let mut grasps = Vec::new();
+    for cand in &kept {
+        if grasps.len() >= cfg.top_k {
+            break;
+        }
+        let (c1, c2) = (centres[cand.i], centres[cand.j]);
+        let mid = scale(add(c1, c2), 0.5);
+        // Approach from the sensor: along the ray from the nearest viewpoint; without one, from
+        // the camera convention (+z forward) or, failing that, from outside the object's centroid.
+        let preferred = match c
+            .viewpoints
+            .iter()
+            .min_by(|a, b| norm(sub(mid, **a)).total_cmp(&norm(sub(mid, **b))))
+        {
+            Some(v) => normalize(sub(mid, *v)),
+            None if had_normals => normalize(sub(centroid, mid)),
+            None => [0.0, 0.0, 1.0],
+        };
+        if let Some(p) = grasp_pose(
+            &c.points,
+            &index,
+            c1,
+            c2,
+            preferred,
+            gripper,
+            cfg.approach_steps,
+        ) {
+            if p.width < gripper.min_opening_m || p.width > gripper.max_opening_m {
+                continue;
+            }
+            grasps.push(Grasp {
+                score: cand.score,
+                position: p.position,
+                rotation: p.rotation,
+                quaternion: p.quaternion,
+                width: p.width,
+                approach: p.approach,
+                contacts: [c1, c2],
+                contact_normals: [normal_of(cand.i), normal_of(cand.j)],
+            });
+        }
+    }
+    stats.collision_free = grasps.len();
+    clock.lap("poses");
+    stats.timings_ms = clock.0;
+    let total: f64 = stats.timings_ms.values().sum();
+    stats.timings_ms.insert("total".into(), total);
+    Ok(Detection {
+        grasps,
+        stats,
+        cloud: c,
+        kept,
+        centres,
+        patches,
+    })
+}
