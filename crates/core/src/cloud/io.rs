@@ -1098,23 +1098,24 @@ pub fn load_cloud(path: &Path, opts: &LoadOptions) -> Result<(PointCloud, Vec<St
         })
     };
     let ext = extension(path);
-    let cloud =
-        match ext.as_str() {
-            "ply" => match load_ply(path)? {
-                Loaded::Mesh(m) => return sample(m, &mut warnings).map(|c| (c, warnings)),
-                Loaded::Cloud(c) => c,
-            },
-            "obj" => return sample(load_obj(path)?, &mut warnings).map(|c| (c, warnings)),
-            "stl" => return sample(load_stl(path)?, &mut warnings).map(|c| (c, warnings)),
-            "pcd" => load_pcd(path)?,
-            "npy" => load_npy_points(path)?,
-            other => return Err(ferr(
+    let cloud = match ext.as_str() {
+        "ply" => match load_ply(path)? {
+            Loaded::Mesh(m) => return sample(m, &mut warnings).map(|c| (c, warnings)),
+            Loaded::Cloud(c) => c,
+        },
+        "obj" => return sample(load_obj(path)?, &mut warnings).map(|c| (c, warnings)),
+        "stl" => return sample(load_stl(path)?, &mut warnings).map(|c| (c, warnings)),
+        "pcd" => load_pcd(path)?,
+        "npy" => load_npy_points(path)?,
+        other => {
+            return Err(ferr(
                 path,
                 format!(
                     "unknown point-cloud extension '{other}': need .ply, .pcd, .npy, .obj or .stl"
                 ),
-            )),
-        };
+            ))
+        }
+    };
     let mut cloud = cloud;
     let (s, w) = unit_scale(path, opts.units, bbox_diagonal(&cloud.points));
     warnings.extend(w);

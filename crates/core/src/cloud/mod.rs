@@ -11,5 +11,6 @@ pub struct PointCloud {
     pub viewpoints: Vec<P3>,
 }
 
+pub mod index;
 pub mod io;
 pub mod preprocess;

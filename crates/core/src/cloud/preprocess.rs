@@ -1,21 +1,17 @@
 //! Point-cloud preprocessing: voxel downsampling, statistical outlier removal, normal estimation,
 //! box cropping and RANSAC plane removal.
 //!
-//! Neighbour search uses `kiddo` 4 ([`kiddo::KdTree`]). That tree panics when more than its bucket
-//! size (32) of items share one coordinate on a split axis, which real data does (exact duplicate
-//! points, planes aligned with an axis, quantised depth). [`Knn`] therefore stores each distinct
-//! position once and stores positions in a fixed rotated frame, where axis-aligned structure has no
-//! repeated coordinates; distances are rotation-invariant, so results are unchanged.
+//! Neighbour search goes through [`CloudIndex`].
 //!
 //! Points with a non-finite coordinate are ignored by every function here (and dropped from the
 //! clouds they return; [`estimate_normals`] gives them a zero normal).
 use std::collections::HashMap;
 
-use kiddo::{KdTree, SquaredEuclidean};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use super::index::CloudIndex;
 use super::PointCloud;
 use crate::geometry::{cross, dot, norm, normalize, pca, scale, sub, P3};
 
@@ -26,82 +22,6 @@ fn is_finite3(p: &P3) -> bool {
 fn dist2(a: P3, b: P3) -> f32 {
     let d = sub(a, b);
     dot(d, d)
-}
-
-/// k-nearest-neighbour index over a point set (kiddo k-d tree; see the module docs for how it
-/// avoids kiddo's duplicate-coordinate panic). Non-finite points are not indexed.
-pub struct Knn {
-    tree: KdTree<f32, 3>,
-    rot: [[f32; 3]; 3],
-    /// Original point indices at each distinct position (the tree's item).
-    groups: Vec<Vec<usize>>,
-    points: Vec<P3>,
-}
-
-/// A fixed generic rotation (Euler angles 0.6154, 0.8362, 0.2927 rad) applied before indexing.
-fn rotation() -> [[f32; 3]; 3] {
-    let r = nalgebra::Rotation3::from_euler_angles(0.6154f64, 0.8362, 0.2927);
-    let m = r.matrix();
-    [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[(i, j)] as f32))
-}
-
-impl Knn {
-    pub fn new(points: &[P3]) -> Knn {
-        let rot = rotation();
-        let rotate = |p: P3| [dot(rot[0], p), dot(rot[1], p), dot(rot[2], p)];
-        let mut slot: HashMap<[u32; 3], usize> = HashMap::new();
-        let mut groups: Vec<Vec<usize>> = Vec::new();
-        let mut tree: KdTree<f32, 3> = KdTree::with_capacity(points.len().max(1));
-        for (i, p) in points.iter().enumerate() {
-            if !is_finite3(p) {
-                continue;
-            }
-            // -0.0 and 0.0 are the same position.
-            let key = p.map(|v| if v == 0.0 { 0 } else { v.to_bits() });
-            let g = *slot.entry(key).or_insert_with(|| {
-                groups.push(Vec::new());
-                tree.add(&rotate(*p), (groups.len() - 1) as u64);
-                groups.len() - 1
-            });
-            groups[g].push(i);
-        }
-        Knn {
-            tree,
-            rot,
-            groups,
-            points: points.to_vec(),
-        }
-    }
-
-    /// Number of indexed (finite) points.
-    pub fn len(&self) -> usize {
-        self.groups.iter().map(Vec::len).sum()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.groups.is_empty()
-    }
-
-    /// The `k` indexed points nearest to `q` as `(index, squared distance)`, nearest first
-    /// (fewer when fewer are indexed).
-    pub fn nearest(&self, q: P3, k: usize) -> Vec<(usize, f32)> {
-        if k == 0 || self.groups.is_empty() || !is_finite3(&q) {
-            return Vec::new();
-        }
-        // k distinct positions hold at least k points.
-        let r = &self.rot;
-        let rq = [dot(r[0], q), dot(r[1], q), dot(r[2], q)];
-        let found = self.tree.nearest_n::<SquaredEuclidean>(&rq, k);
-        let mut out: Vec<(usize, f32)> = Vec::with_capacity(k);
-        for nb in found {
-            for &i in &self.groups[nb.item as usize] {
-                out.push((i, dist2(self.points[i], q)));
-            }
-        }
-        out.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        out.truncate(k);
-        out
-    }
 }
 
 fn subset(cloud: &PointCloud, keep: &[usize]) -> PointCloud {
@@ -177,11 +97,11 @@ pub fn remove_statistical_outliers(cloud: &PointCloud, k: usize, std_ratio: f32)
     if k == 0 || finite.len() < 2 || !std_ratio.is_finite() {
         return subset(cloud, &finite);
     }
-    let knn = Knn::new(&cloud.points);
+    let knn = CloudIndex::new(&cloud.points);
     let mean_d: Vec<f64> = finite
         .par_iter()
         .map(|&i| {
-            let nb = knn.nearest(cloud.points[i], k + 1);
+            let nb = knn.nearest_with_distances(&cloud.points[i], k + 1);
             let ds: Vec<f64> = nb
                 .iter()
                 .filter(|(j, _)| *j != i)
@@ -214,7 +134,7 @@ pub fn remove_statistical_outliers(cloud: &PointCloud, k: usize, std_ratio: f32)
 /// Non-finite points get a zero normal.
 pub fn estimate_normals(cloud: &mut PointCloud, k: usize) {
     let k = k.max(3);
-    let knn = Knn::new(&cloud.points);
+    let knn = CloudIndex::new(&cloud.points);
     let centroid = crate::geometry::mean(cloud.points.iter().copied().filter(is_finite3));
     let old = cloud
         .normals
@@ -234,11 +154,7 @@ pub fn estimate_normals(cloud: &mut PointCloud, k: usize) {
             if !is_finite3(&p) {
                 return [0.0; 3];
             }
-            let nb: Vec<P3> = knn
-                .nearest(p, k)
-                .into_iter()
-                .map(|(j, _)| points[j])
-                .collect();
+            let nb: Vec<P3> = knn.nearest(&p, k).into_iter().map(|j| points[j]).collect();
             let (_, axes) = pca(&nb);
             let n = axes[2];
             let toward = if let Some(v) = viewpoints
@@ -389,10 +305,10 @@ mod tests {
         let mut pts = grid_plane(40, 0.01, 0.0);
         pts.extend(std::iter::repeat([0.5, 0.5, 0.5]).take(100));
         pts.push([f32::NAN, 0.0, 0.0]);
-        let knn = Knn::new(&pts);
+        let knn = CloudIndex::new(&pts);
         assert_eq!(knn.len(), pts.len() - 1);
         for q in [[0.105, 0.2, 0.01], [0.5, 0.5, 0.49], [-1.0, 2.0, 3.0]] {
-            let got = knn.nearest(q, 7);
+            let got = knn.nearest_with_distances(&q, 7);
             let mut brute: Vec<f32> = pts
                 .iter()
                 .filter(|p| is_finite3(p))
@@ -402,11 +318,7 @@ mod tests {
             let gd: Vec<f32> = got.iter().map(|g| g.1).collect();
             assert_eq!(gd, brute[..7].to_vec());
         }
-        assert_eq!(knn.nearest([0.5; 3], 150).len(), 150);
-        let r = rotation();
-        assert!(
-            (norm(r[0]) - 1.0).abs() < 1e-5 && dot(r[0], r[1]).abs() < 1e-5 && r[0][1].abs() > 0.1
-        );
+        assert_eq!(knn.nearest(&[0.5; 3], 150).len(), 150);
     }
 
     #[test]

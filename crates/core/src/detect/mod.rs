@@ -7,6 +7,5 @@ pub mod output;
 pub mod pipeline;
 pub mod pose;
 pub mod sampling;
-pub mod spatial;
 
 pub use extract::{ExtractMode, PatchExtractor};

@@ -4,7 +4,7 @@ use super::gripper::Gripper;
 use super::nms::{suppress, Candidate};
 use super::pose::grasp_pose;
 use super::sampling::{sample_centres, Sampling};
-use super::spatial::CloudIndex;
+use crate::cloud::index::CloudIndex;
 use crate::cloud::preprocess::{
     crop_box, estimate_normals, remove_plane_ransac, remove_statistical_outliers, voxel_downsample,
 };

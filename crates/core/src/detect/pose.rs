@@ -4,7 +4,7 @@
 //! Grasp frame (graspnetAPI convention): x = approach (towards the object), y = closing axis
 //! (contact 1 → contact 2), z = x × y; origin midway between the contacts.
 use super::gripper::Gripper;
-use super::spatial::CloudIndex;
+use crate::cloud::index::CloudIndex;
 use crate::geometry::{add, any_perpendicular, cross, dot, norm, normalize, scale, sub, P3};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 use serde::Serialize;

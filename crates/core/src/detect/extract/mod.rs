@@ -1,11 +1,11 @@
 //! Cutting patches out of a real cloud in the layout of [`PatchSpec`] — the step zero-shot transfer
 //! hinges on: a patch cut here must look like a synthetic patch of the same surface.
-use super::spatial::CloudIndex;
+use crate::cloud::index::CloudIndex;
 use crate::cloud::PointCloud;
 use crate::geometry::{add, any_perpendicular, cross, dot, pca, scale, sub, P3};
 use crate::patch::{Patch, PatchSpec};
-use kiddo5::immutable::float::kdtree::ImmutableKdTree;
-use kiddo5::SquaredEuclidean;
+use kiddo::immutable::float::kdtree::ImmutableKdTree;
+use kiddo::SquaredEuclidean;
 use nalgebra::{Matrix3, Vector3};
 use std::num::NonZeroUsize;
 
@@ -167,7 +167,7 @@ impl PatchExtractor {
 /// Height of the surface at `(u, v)`: a least-squares plane `h = a + b·du + c·dv` through the
 /// neighbours (exact on locally planar surfaces, unlike inverse-distance weighting, which flattens
 /// slopes); inverse-distance weighting where the neighbours are collinear.
-fn local_height(local: &[P3], nb: &[kiddo5::NearestNeighbour<f32, u32>], u: f32, v: f32) -> f32 {
+fn local_height(local: &[P3], nb: &[kiddo::NearestNeighbour<f32, u32>], u: f32, v: f32) -> f32 {
     let mut m = Matrix3::<f64>::zeros();
     let mut r = Vector3::<f64>::zeros();
     for q in nb {

@@ -1,7 +1,7 @@
 //! Zero-shot hinges on this: a patch cut from a sampled real-looking surface must match a synthetic
 //! patch of the same surface in extent, spacing, ordering, channels and shape.
 use super::*;
-use crate::detect::spatial::CloudIndex;
+use crate::cloud::index::CloudIndex;
 use crate::geometry::{angle_deg, norm, normalize};
 use crate::synth::Surface;
 use rand::{Rng, SeedableRng};
