@@ -14,9 +14,7 @@ pub use acronym::{acronym_grasp_to_contacts, load_acronym_npy};
 pub use antipodal::antipodal_candidates;
 pub use contacts::{cast_closing_line, Contacts};
 pub use force_closure::{antipodal_angle_deg, force_closure};
-pub use gripper_collision::{
-    collides_with_mesh, collides_with_points, gripper_boxes, GraspPose, GripperGeometry,
-};
+pub use gripper_collision::collides_with_mesh;
 pub use mesh_index::MeshIndex;
 pub use render::{
     depth_to_world_cloud, look_at, opposing_cameras, render_depth, render_depth_noisy,
