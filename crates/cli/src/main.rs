@@ -3,7 +3,9 @@
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-mod commands;
+mod plots;
+
+pub mod commands;
 
 use clap::{Parser, Subcommand};
 
@@ -26,6 +28,8 @@ enum Command {
     Eval(commands::eval::Args),
     /// Train the siamese PointNet++ on synthetic pairs.
     Train(commands::train::Args),
+    /// Detect grasps on a point cloud, mesh or depth image.
+    Detect(commands::detect::Args),
 }
 
 fn main() {
@@ -34,6 +38,7 @@ fn main() {
         Command::Synth(a) => commands::synth::run(a),
         Command::Eval(a) => commands::eval::run(a),
         Command::Train(a) => commands::train::run(a),
+        Command::Detect(a) => commands::detect::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

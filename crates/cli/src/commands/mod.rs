@@ -1,3 +1,4 @@
+pub mod detect;
 pub mod eval;
 pub mod synth;
 pub mod train;

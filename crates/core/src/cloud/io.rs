@@ -797,34 +797,75 @@ pub fn parse_intrinsics(text: &str) -> Result<Intrinsics> {
             [0.0, 0.0, 1.0],
         ]
     } else {
-        let rows: Vec<Vec<&str>> = trimmed
-            .lines()
-            .map(|l| {
-                l.split(|c: char| c.is_whitespace() || c == ',' || c == '[' || c == ']' || c == ';')
-                    .filter(|t| !t.is_empty())
-                    .collect::<Vec<_>>()
-            })
-            .filter(|r| !r.is_empty())
-            .collect();
-        if rows.len() != 3 || rows.iter().any(|r| r.len() != 3) {
-            let dims: Vec<usize> = rows.iter().map(|r| r.len()).collect();
-            return Err(CoreError::Input(format!(
-                "intrinsics must be a 3×3 matrix (3 lines of 3 numbers), got {} lines with {dims:?} numbers",
-                rows.len()
-            )));
-        }
-        let mut k = [[0.0f32; 3]; 3];
-        for (i, r) in rows.iter().enumerate() {
-            for (j, t) in r.iter().enumerate() {
-                k[i][j] = t.parse::<f32>().map_err(|_| {
-                    CoreError::Input(format!("intrinsics entry ({i},{j}) '{t}' is not a number"))
-                })?;
-            }
-        }
-        k
+        parse_matrix::<3, 3>(trimmed, "intrinsics")?
     };
     check_intrinsics(&k).map_err(CoreError::Input)?;
     Ok(k)
+}
+
+/// An `R × C` matrix written as `R` lines of `C` numbers (commas, brackets and semicolons count as
+/// separators). `what` names the matrix in errors.
+pub fn parse_matrix<const R: usize, const C: usize>(
+    text: &str,
+    what: &str,
+) -> Result<[[f32; C]; R]> {
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .map(|l| {
+            l.split(|c: char| c.is_whitespace() || c == ',' || c == '[' || c == ']' || c == ';')
+                .filter(|t| !t.is_empty())
+                .collect::<Vec<_>>()
+        })
+        .filter(|r| !r.is_empty())
+        .collect();
+    if rows.len() != R || rows.iter().any(|r| r.len() != C) {
+        let dims: Vec<usize> = rows.iter().map(|r| r.len()).collect();
+        return Err(CoreError::Input(format!(
+            "{what} must be a {R}×{C} matrix ({R} lines of {C} numbers), got {} lines with {dims:?} numbers",
+            rows.len()
+        )));
+    }
+    let mut m = [[0.0f32; C]; R];
+    for (i, r) in rows.iter().enumerate() {
+        for (j, t) in r.iter().enumerate() {
+            m[i][j] = t
+                .parse::<f32>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    CoreError::Input(format!(
+                        "{what} entry ({i},{j}) '{t}' is not a number or is non-finite"
+                    ))
+                })?;
+        }
+    }
+    Ok(m)
+}
+
+/// Reads a 4×4 rigid transform (sensor → target frame): last row `0 0 0 1`, rotation orthonormal.
+pub fn load_extrinsic(path: impl AsRef<Path>) -> Result<[[f32; 4]; 4]> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CoreError::file(path, format!("cannot read extrinsic: {e}")))?;
+    let t = parse_matrix::<4, 4>(&text, "extrinsic").map_err(|e| CoreError::file(path, e))?;
+    if t[3] != [0.0, 0.0, 0.0, 1.0] {
+        return Err(CoreError::file(
+            path,
+            format!("extrinsic last row must be 0 0 0 1, got {:?}", t[3]),
+        ));
+    }
+    for i in 0..3 {
+        for j in 0..3 {
+            let d: f32 = (0..3).map(|k| t[i][k] * t[j][k]).sum();
+            if (d - if i == j { 1.0 } else { 0.0 }).abs() > 1e-3 {
+                return Err(CoreError::file(
+                    path,
+                    "extrinsic rotation part is not orthonormal",
+                ));
+            }
+        }
+    }
+    Ok(t)
 }
 
 /// Reads and parses an intrinsics file (see [`parse_intrinsics`]).

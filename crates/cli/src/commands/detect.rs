@@ -1,0 +1,274 @@
+//! `rcvgrasp detect`: sensor data in, ranked collision-checked grasps out.
+use super::DEFAULT_WEIGHTS;
+use anyhow::{bail, Context};
+use rcvgrasp_core::cloud::io::{
+    apply_extrinsic, fuse, load_cloud, load_depth, load_extrinsic, load_intrinsics, LoadOptions,
+    Units,
+};
+use rcvgrasp_core::cloud::PointCloud;
+use rcvgrasp_core::detect::extract::ExtractMode;
+use rcvgrasp_core::detect::gripper::Gripper;
+use rcvgrasp_core::detect::output::{graspgroup_npy, markers_ply, write_all, GraspReport};
+use rcvgrasp_core::detect::pipeline::{detect, DetectConfig, Detection, Preprocess};
+use rcvgrasp_core::detect::sampling::Sampling;
+use rcvgrasp_core::scorer::{AnalyticScorer, PairScorer};
+use rcvgrasp_core::{GraspConstraints, PatchSpec};
+use rcvgrasp_model::LearnedScorer;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Point clouds, meshes or depth images: .ply .pcd .obj .stl .npy (N×3 or H×W×3), and with
+    /// --intrinsics, depth images (.png 16-bit mm, .npy H×W metres). Several inputs are fused.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Camera intrinsics (3×3 text or a .intr JSON): makes .png/.npy inputs depth images.
+    #[arg(long)]
+    pub intrinsics: Option<PathBuf>,
+    /// A 4×4 sensor→target transform per input, in input order; outputs are then in the target
+    /// frame (name it with --frame).
+    #[arg(long = "extrinsic")]
+    pub extrinsics: Vec<PathBuf>,
+    /// Name of the output frame written into the JSON.
+    #[arg(long, default_value = "input")]
+    pub frame: String,
+    /// Units of the input numbers: m, mm, or auto (mm when the extent is > 5 units, with a warning).
+    #[arg(long, default_value = "auto")]
+    pub units: String,
+    /// Points sampled from a mesh input.
+    #[arg(long, default_value_t = 100_000)]
+    pub mesh_samples: usize,
+    /// Gripper preset (piper, franka, robotiq-2f85) or a TOML file.
+    #[arg(long, default_value = "piper")]
+    pub gripper: String,
+    /// Contact centres to sample (thesis: 200 for meshes, 150 on the robot).
+    #[arg(long, default_value_t = 200)]
+    pub samples: usize,
+    /// Contact sampling: fps (farthest point) or uniform.
+    #[arg(long, default_value = "fps")]
+    pub sampling: String,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Pair scorer: model or analytic.
+    #[arg(long, default_value = "model")]
+    pub scorer: String,
+    #[arg(long, default_value = DEFAULT_WEIGHTS)]
+    pub weights: PathBuf,
+    /// Grasp-probability threshold.
+    #[arg(long, default_value_t = 0.5)]
+    pub threshold: f32,
+    /// Grasps to output.
+    #[arg(long, default_value_t = 10)]
+    pub top: usize,
+    /// Score all ordered pairs (thesis protocol), not only the ones the gripper can span.
+    #[arg(long)]
+    pub all_pairs: bool,
+    /// Patch extraction: extent (resampled to the training patch size) or nearest (thesis: 1024 NN).
+    #[arg(long, default_value = "extent")]
+    pub patch_mode: String,
+    /// Voxel size for down-sampling in mm (0 disables).
+    #[arg(long, default_value_t = 1.0)]
+    pub voxel_mm: f32,
+    /// Skip statistical outlier removal.
+    #[arg(long)]
+    pub keep_outliers: bool,
+    /// Workspace crop box in metres: x0,y0,z0,x1,y1,z1.
+    #[arg(long, value_delimiter = ',', num_args = 6)]
+    pub crop: Option<Vec<f32>>,
+    /// Remove the dominant plane (a table) with this inlier distance in mm.
+    #[arg(long)]
+    pub remove_plane_mm: Option<f32>,
+    /// JSON output (schema in the README).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// graspnetAPI GraspGroup .npy output (N×17).
+    #[arg(long)]
+    pub graspgroup: Option<PathBuf>,
+    /// PLY of the cloud with gripper markers coloured by score.
+    #[arg(long)]
+    pub ply: Option<PathBuf>,
+    /// Print per-stage timings.
+    #[arg(long)]
+    pub timings: bool,
+}
+
+fn units(s: &str) -> anyhow::Result<Units> {
+    Ok(match s {
+        "m" => Units::Metres,
+        "mm" => Units::Millimetres,
+        "auto" => Units::Auto,
+        other => bail!("unknown --units `{other}` (m, mm, auto)"),
+    })
+}
+
+/// Loads and fuses every input in the first input's (or the extrinsics' target) frame.
+pub fn load_inputs(a: &Args) -> anyhow::Result<PointCloud> {
+    if !a.extrinsics.is_empty() && a.extrinsics.len() != a.inputs.len() {
+        bail!(
+            "{} --extrinsic files for {} inputs: give one per input or none",
+            a.extrinsics.len(),
+            a.inputs.len()
+        );
+    }
+    let k = a.intrinsics.as_ref().map(load_intrinsics).transpose()?;
+    let opts = LoadOptions {
+        mesh_samples: a.mesh_samples,
+        seed: a.seed,
+        units: units(&a.units)?,
+    };
+    let mut clouds = Vec::new();
+    for (i, path) in a.inputs.iter().enumerate() {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        let mut c = match (k, ext.as_str()) {
+            (Some(k), "png" | "npy") => load_depth(path, k)?,
+            (None, "png") => bail!("{}: a depth image needs --intrinsics", path.display()),
+            _ => {
+                let (c, warnings) = load_cloud(path, &opts)?;
+                for w in warnings {
+                    eprintln!("warning: {w}");
+                }
+                c
+            }
+        };
+        if let Some(t) = a.extrinsics.get(i) {
+            apply_extrinsic(&mut c, load_extrinsic(t)?);
+        }
+        clouds.push(c);
+    }
+    Ok(fuse(clouds))
+}
+
+pub fn config(a: &Args) -> anyhow::Result<DetectConfig> {
+    if a.samples < 2 {
+        bail!("--samples must be at least 2, got {}", a.samples);
+    }
+    if !(0.0..=1.0).contains(&a.threshold) {
+        bail!("--threshold must be in [0, 1], got {}", a.threshold);
+    }
+    if !(a.voxel_mm.is_finite() && a.voxel_mm >= 0.0) {
+        bail!("--voxel-mm must be ≥ 0, got {}", a.voxel_mm);
+    }
+    let crop = match &a.crop {
+        Some(v) if v.len() == 6 => {
+            if v[0] >= v[3] || v[1] >= v[4] || v[2] >= v[5] {
+                bail!("--crop needs x0<x1, y0<y1, z0<z1, got {v:?}");
+            }
+            Some(([v[0], v[1], v[2]], [v[3], v[4], v[5]]))
+        }
+        Some(v) => bail!("--crop needs 6 numbers, got {}", v.len()),
+        None => None,
+    };
+    Ok(DetectConfig {
+        preprocess: Preprocess {
+            voxel: (a.voxel_mm > 0.0).then_some(a.voxel_mm / 1000.0),
+            outliers: (!a.keep_outliers).then_some((16, 2.5)),
+            crop,
+            remove_plane: a.remove_plane_mm.map(|d| d / 1000.0),
+            ..Default::default()
+        },
+        samples: a.samples,
+        sampling: match a.sampling.as_str() {
+            "fps" => Sampling::Farthest,
+            "uniform" => Sampling::Uniform,
+            other => bail!("unknown --sampling `{other}` (fps, uniform)"),
+        },
+        seed: a.seed,
+        extract: match a.patch_mode.as_str() {
+            "extent" => ExtractMode::Extent,
+            "nearest" => ExtractMode::Nearest,
+            other => bail!("unknown --patch-mode `{other}` (extent, nearest)"),
+        },
+        threshold: a.threshold,
+        top_k: a.top,
+        all_pairs: a.all_pairs,
+        ..Default::default()
+    })
+}
+
+pub fn scorer(name: &str, weights: &Path, spec: &PatchSpec) -> anyhow::Result<Box<dyn PairScorer>> {
+    Ok(match name {
+        "analytic" => Box::new(AnalyticScorer::new(*spec, GraspConstraints::default())),
+        "model" => Box::new(LearnedScorer::load(weights, spec)?),
+        other => bail!("unknown --scorer `{other}` (model, analytic)"),
+    })
+}
+
+fn print_table(d: &Detection) {
+    println!(
+        "{:>3}  {:>6}  {:>8}  {:>26}  {:>22}",
+        "#", "score", "width mm", "position (m)", "approach"
+    );
+    for (k, g) in d.grasps.iter().enumerate() {
+        let p = g.position;
+        let x = g.approach;
+        println!(
+            "{:>3}  {:>6.3}  {:>8.1}  ({:>7.4}, {:>7.4}, {:>7.4})  ({:>5.2}, {:>5.2}, {:>5.2})",
+            k + 1,
+            g.score,
+            g.width * 1e3,
+            p[0],
+            p[1],
+            p[2],
+            x[0],
+            x[1],
+            x[2]
+        );
+    }
+    let s = &d.stats;
+    println!(
+        "{} points → {} used; {} contacts, {} patches; {} of {} ordered pairs scored, {} graspable, {} after NMS, {} collision-free",
+        s.points_in, s.points_used, s.samples, s.patches, s.pairs_scored, s.pairs_total, s.pairs_graspable, s.after_nms, s.collision_free
+    );
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let spec = PatchSpec::default();
+    let gripper = Gripper::load(&a.gripper)?;
+    let cfg = config(&a)?;
+    let scorer = scorer(&a.scorer, &a.weights, &spec)?;
+    let cloud = load_inputs(&a)?;
+    let d = detect(cloud, &spec, &gripper, scorer.as_ref(), &cfg).with_context(|| {
+        format!(
+            "detection on {}",
+            a.inputs
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })?;
+    print_table(&d);
+    if a.timings {
+        for (stage, ms) in &d.stats.timings_ms {
+            println!("  {stage:<12} {ms:9.1} ms");
+        }
+    }
+    let inputs = a.inputs.iter().map(|p| p.display().to_string()).collect();
+    let report = GraspReport::new(
+        a.frame.clone(),
+        inputs,
+        scorer.name().to_string(),
+        &gripper,
+        &d.grasps,
+        &d.stats,
+    );
+    let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
+    if let Some(p) = &a.out {
+        files.push((p, serde_json::to_vec_pretty(&report)?));
+    }
+    if let Some(p) = &a.graspgroup {
+        files.push((p, graspgroup_npy(&d.grasps, &gripper)?));
+    }
+    if let Some(p) = &a.ply {
+        files.push((p, markers_ply(&d.cloud, &d.grasps, &gripper)));
+    }
+    write_all(&files)?;
+    for (p, _) in &files {
+        eprintln!("wrote {}", p.display());
+    }
+    Ok(())
+}
