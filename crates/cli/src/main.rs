@@ -30,6 +30,8 @@ enum Command {
     Train(commands::train::Args),
     /// Detect grasps on a point cloud, mesh or depth image.
     Detect(commands::detect::Args),
+    /// Plot a training run's loss and accuracy curves (PNG).
+    PlotTraining(commands::plot_training::Args),
 }
 
 fn main() {
@@ -39,6 +41,7 @@ fn main() {
         Command::Eval(a) => commands::eval::run(a),
         Command::Train(a) => commands::train::run(a),
         Command::Detect(a) => commands::detect::run(a),
+        Command::PlotTraining(a) => commands::plot_training::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -87,6 +87,9 @@ pub struct Args {
     /// PLY of the cloud with gripper markers coloured by score.
     #[arg(long)]
     pub ply: Option<PathBuf>,
+    /// PNG picture of the cloud with the grasps drawn on it, seen from the sensor side.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
     /// Print per-stage timings.
     #[arg(long)]
     pub timings: bool,
@@ -225,6 +228,29 @@ fn print_table(d: &Detection) {
     );
 }
 
+/// The cloud seen from its first viewpoint (or down the mean approach direction), grippers on top.
+pub fn picture(d: &Detection, gripper: &Gripper, path: &Path) -> anyhow::Result<()> {
+    use rcvgrasp_core::geometry::{mean, normalize, sub};
+    let marks = rcvgrasp_core::detect::output::marker_points_coloured(&d.grasps, gripper);
+    let centre = mean(d.cloud.points.iter().copied());
+    let view = match d.cloud.viewpoints.first() {
+        Some(v) => normalize(sub(centre, *v)),
+        None if !d.grasps.is_empty() => normalize(mean(d.grasps.iter().map(|g| g.approach))),
+        None => [0.0, 0.0, 1.0],
+    };
+    let up = if view[1].abs() > 0.9 {
+        [0.0, 0.0, -1.0]
+    } else {
+        [0.0, -1.0, 0.0]
+    };
+    let marks: Vec<_> = marks
+        .into_iter()
+        .map(|(p, c)| (p, plotters::style::RGBColor(c[0], c[1], c[2])))
+        .collect();
+    let title = format!("{} grasps (red 0.5 → green 1.0)", d.grasps.len());
+    crate::plots::cloud_picture(path, &title, &d.cloud.points, &marks, view, up)
+}
+
 pub fn run(a: Args) -> anyhow::Result<()> {
     let spec = PatchSpec::default();
     let gripper = Gripper::load(&a.gripper)?;
@@ -265,6 +291,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     if let Some(p) = &a.ply {
         files.push((p, markers_ply(&d.cloud, &d.grasps, &gripper)));
+    }
+    if let Some(p) = &a.png {
+        // Drawn to a temporary file first: every output is complete before any is written.
+        let tmp = std::env::temp_dir().join(format!("rcvgrasp-{}.png", std::process::id()));
+        picture(&d, &gripper, &tmp)?;
+        let bytes = std::fs::read(&tmp)?;
+        let _ = std::fs::remove_file(&tmp);
+        files.push((p, bytes));
     }
     write_all(&files)?;
     for (p, _) in &files {

@@ -1,5 +1,6 @@
 pub mod detect;
 pub mod eval;
+pub mod plot_training;
 pub mod synth;
 pub mod train;
 

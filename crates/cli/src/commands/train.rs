@@ -60,6 +60,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let command: Vec<String> = std::env::args().collect();
     let summary = serde_json::json!({ "command": command.join(" ") });
     let metrics = train(&cfg, &a.out, a.resume, summary)?;
+    let png = a.out.join("curves.png");
+    super::plot_training::plot(&a.out, &png)?;
+    eprintln!("wrote {}", png.display());
     if let Some(m) = metrics.last() {
         eprintln!(
             "done: epoch {} val accuracy {:.4}; best weights in {}",

@@ -122,13 +122,22 @@ fn marker_points(g: &Grasp, gripper: &Gripper) -> Vec<P3> {
     out
 }
 
+/// Every grasp's gripper outline as coloured points.
+pub fn marker_points_coloured(grasps: &[Grasp], gripper: &Gripper) -> Vec<(P3, [u8; 3])> {
+    grasps
+        .iter()
+        .flat_map(|g| {
+            marker_points(g, gripper)
+                .into_iter()
+                .map(move |p| (p, colour(g.score)))
+        })
+        .collect()
+}
+
 /// ASCII PLY: the cloud in grey, then each grasp's gripper outline coloured by its score.
 pub fn markers_ply(cloud: &PointCloud, grasps: &[Grasp], gripper: &Gripper) -> Vec<u8> {
     let mut rows: Vec<(P3, [u8; 3])> = cloud.points.iter().map(|p| (*p, [160, 160, 160])).collect();
-    for g in grasps {
-        let c = colour(g.score);
-        rows.extend(marker_points(g, gripper).into_iter().map(|p| (p, c)));
-    }
+    rows.extend(marker_points_coloured(grasps, gripper));
     let mut s = String::with_capacity(rows.len() * 40);
     let _ = write!(
         s,
