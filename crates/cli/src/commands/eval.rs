@@ -32,6 +32,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if !(0.0..=1.0).contains(&a.threshold) {
         bail!("--threshold must be in [0, 1], got {}", a.threshold);
     }
+    if !["analytic", "model"].contains(&a.scorer.as_str()) {
+        bail!("unknown scorer `{}` (known: analytic, model)", a.scorer);
+    }
     let (manifest, samples) = read_dataset(&a.data)?;
     let spec = manifest.config.spec;
     let scorer: Box<dyn PairScorer> = match a.scorer.as_str() {
