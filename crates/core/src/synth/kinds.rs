@@ -255,7 +255,15 @@ fn draw(cfg: &SynthConfig, kind: SampleKind, kinds: &[SampleKind], rng: &mut imp
         UnitQuaternion::identity()
     };
     let mid = scale(add(p1, p2), 0.5);
-    let rot = |v: P3| -> P3 { (q * Vector3::from(v)).into() };
+    let m = q.to_rotation_matrix();
+    let m = m.matrix();
+    let rot = |v: P3| -> P3 {
+        [
+            m[(0, 0)] * v[0] + m[(0, 1)] * v[1] + m[(0, 2)] * v[2],
+            m[(1, 0)] * v[0] + m[(1, 1)] * v[1] + m[(1, 2)] * v[2],
+            m[(2, 0)] * v[0] + m[(2, 1)] * v[1] + m[(2, 2)] * v[2],
+        ]
+    };
     for patch in [&mut a, &mut b] {
         for p in &mut patch.points {
             let x = add(rot(sub([p[0], p[1], p[2]], mid)), mid);

@@ -76,24 +76,40 @@ impl Surface {
         self.curvature = Some((k1, k1 * rng.gen::<f32>(), rng.gen_range(0.0..PI)));
     }
 
-    /// Height without noise at in-plane `(u, v)` metres, normalised `(x̂, ŷ)`.
-    fn height(&self, u: f32, v: f32, xh: f32, yh: f32, half: f32) -> f32 {
-        let mut z = self.tilt.0.tan() * v + self.tilt.1.tan() * u;
-        if let Some((k1, k2, a)) = self.curvature {
-            let (c, s) = (a.cos(), a.sin());
-            let (up, vp) = (c * u + s * v, -s * u + c * v);
-            z -= 0.5 * (k1 * up * up + k2 * vp * vp);
+    /// The height field with every per-surface trigonometry done once (a patch has 1 024 points).
+    /// Waves are separable: `sin(f·x̂)` per column and `cos(f·ŷ)` per row, looked up by grid index.
+    fn height_field(&self, spec: &PatchSpec) -> impl Fn(usize, f32, f32, f32, f32) -> f32 {
+        let half = spec.side / 2.0;
+        let g = spec.grid;
+        let wave_x: Vec<f32> = (0..g).map(|c| self.waves.map_or(0.0, |(_, f)| (f * spec.normalised_uv(c).0).sin())).collect();
+        let wave_y: Vec<f32> = (0..g).map(|r| self.waves.map_or(0.0, |(_, f)| (f * spec.normalised_uv(r * g).1).cos())).collect();
+        let (tx, ty) = (self.tilt.0.tan(), self.tilt.1.tan());
+        let curv = self.curvature.map(|(k1, k2, a)| (k1, k2, a.cos(), a.sin()));
+        let waves = self.waves;
+        let bend = self.bend.map(|(a, tau, delta)| (a.cos(), a.sin(), tau, delta.tan() * half * BEND_WIDTH));
+        move |k, u, v, xh, yh| {
+            let mut z = tx * v + ty * u;
+            if let Some((k1, k2, c, s)) = curv {
+                let (up, vp) = (c * u + s * v, -s * u + c * v);
+                z -= 0.5 * (k1 * up * up + k2 * vp * vp);
+            }
+            if let Some((amp, _)) = waves {
+                z += amp * wave_x[k % g] * wave_y[k / g];
+            }
+            if let Some((c, s, tau, scale)) = bend {
+                let x = (xh * c + yh * s - tau) / BEND_WIDTH;
+                // Softplus: a smooth hinge; beyond 20 widths it is the identity to f32 precision.
+                let softplus = if x > 20.0 {
+                    x
+                } else if x < -20.0 {
+                    0.0
+                } else {
+                    x.exp().ln_1p()
+                };
+                z -= scale * softplus;
+            }
+            z
         }
-        if let Some((amp, f)) = self.waves {
-            z += amp * (f * xh).sin() * (f * yh).cos();
-        }
-        if let Some((a, tau, delta)) = self.bend {
-            let t = xh * a.cos() + yh * a.sin();
-            let x = (t - tau) / BEND_WIDTH;
-            let softplus = if x > 20.0 { x } else { x.exp().ln_1p() };
-            z -= delta.tan() * half * BEND_WIDTH * softplus;
-        }
-        z
     }
 
     /// Grid points around contact `p` with base outward normal `n` (unit), and the true outward
@@ -108,11 +124,12 @@ impl Surface {
         );
         let noise = Normal::new(0.0f32, self.noise_sigma.max(0.0)).expect("σ ≥ 0");
         let half = spec.side / 2.0;
+        let height = self.height_field(spec);
         let xyz: Vec<P3> = (0..spec.points())
             .map(|k| {
                 let (u, v) = spec.uv(k);
                 let (xh, yh) = spec.normalised_uv(k);
-                let mut z = self.height(u, v, xh, yh, half);
+                let mut z = height(k, u, v, xh, yh);
                 if self.noise_sigma > 0.0 {
                     z += noise.sample(rng);
                 }
