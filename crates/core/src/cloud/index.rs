@@ -85,7 +85,7 @@ mod tests {
         let mut pts: Vec<P3> = (0..10_000)
             .map(|i| [(i % 100) as f32 * 0.001, (i / 100) as f32 * 0.001, 0.0])
             .collect();
-        pts.extend(std::iter::repeat([0.5; 3]).take(200));
+        pts.extend(std::iter::repeat_n([0.5; 3], 200));
         pts.push([f32::NAN, 0.0, 0.0]);
         let idx = CloudIndex::new(&pts);
         assert_eq!(idx.len(), pts.len() - 1);

@@ -458,24 +458,18 @@ pub fn load_pcd(path: impl AsRef<Path>) -> Result<PointCloud> {
     }
     check_nonempty(path, &points, "no finite points in the PCD")?;
 
-    let normals = match normal_ix {
-        Some(_) => {
-            // Unknown normals (NaN) become zero vectors.
-            Some(
-                normals
-                    .into_iter()
-                    .map(|v| {
-                        if is_finite3(&v) {
-                            normalize(v)
-                        } else {
-                            [0.0; 3]
-                        }
-                    })
-                    .collect(),
-            )
-        }
-        None => None,
-    };
+    let normals = normal_ix.map(|_| {
+        normals
+            .into_iter()
+            .map(|v| {
+                if is_finite3(&v) {
+                    normalize(v)
+                } else {
+                    [0.0; 3]
+                }
+            })
+            .collect()
+    });
     let vp = meta.viewpoint;
     let origin = [vp.tx as f32, vp.ty as f32, vp.tz as f32];
     let inside = bbox(&points)
@@ -524,10 +518,8 @@ pub fn load_obj(path: impl AsRef<Path>) -> Result<TriMesh> {
                 ),
             ));
         }
-        mesh.vertices.extend(
-            pos.chunks_exact(3)
-                .map(|c| [c[0] as f32, c[1] as f32, c[2] as f32]),
-        );
+        mesh.vertices
+            .extend(pos.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
         let idx = &m.mesh.indices;
         if idx.len() % 3 != 0 {
             return Err(ferr(
@@ -651,7 +643,7 @@ fn read_npy_f32(path: &Path) -> Result<(Vec<usize>, Vec<f32>)> {
             ),
         ));
     }
-    if total.checked_mul(item).map_or(true, |b| b > bytes.len()) {
+    if total.checked_mul(item).is_none_or(|b| b > bytes.len()) {
         return Err(ferr(
             path,
             format!(

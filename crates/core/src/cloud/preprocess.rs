@@ -223,13 +223,13 @@ pub fn remove_plane_ransac(
         let c = finite[rng.gen_range(0..n)];
         let nrm = cross(sub(pts[b], pts[a]), sub(pts[c], pts[a]));
         let len = norm(nrm);
-        if !(len > 1e-12) || !len.is_finite() {
+        if len.is_nan() || len <= 1e-12 || !len.is_finite() {
             continue;
         }
         let u = scale(nrm, 1.0 / len);
         let plane = [u[0], u[1], u[2], -dot(u, pts[a])];
         let cnt = count_inliers(pts, &finite, plane, distance);
-        if best.map_or(true, |(_, b)| cnt > b) {
+        if best.is_none_or(|(_, b)| cnt > b) {
             best = Some((plane, cnt));
         }
     }
@@ -303,7 +303,7 @@ mod tests {
     fn knn_matches_brute_force_and_survives_duplicates() {
         // An exact axis-aligned plane and 100 copies of one point: kiddo's plain tree would panic.
         let mut pts = grid_plane(40, 0.01, 0.0);
-        pts.extend(std::iter::repeat([0.5, 0.5, 0.5]).take(100));
+        pts.extend(std::iter::repeat_n([0.5, 0.5, 0.5], 100));
         pts.push([f32::NAN, 0.0, 0.0]);
         let knn = CloudIndex::new(&pts);
         assert_eq!(knn.len(), pts.len() - 1);

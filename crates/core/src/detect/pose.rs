@@ -101,7 +101,7 @@ pub fn grasp_pose(
         let x = add(scale(e1, a.cos()), scale(e2, a.sin()));
         let axes = [x, y, cross(x, y)];
         if points_in_gripper(points, &near, centre, axes, g, width) <= MAX_POINTS_IN_GRIPPER {
-            let m = Matrix3::from_columns(&axes.map(|v| nalgebra::Vector3::from(v)));
+            let m = Matrix3::from_columns(&axes.map(nalgebra::Vector3::from));
             let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m));
             let rotation = [
                 [axes[0][0], axes[1][0], axes[2][0]],

@@ -87,13 +87,16 @@ fn open_npy(path: &Path) -> Result<npyz::NpyFile<std::io::BufReader<std::fs::Fil
     Ok(npy)
 }
 
+/// Gripper-to-object poses and their success labels.
+pub type LabelledGrasps = (Vec<[[f32; 4]; 4]>, Vec<bool>);
+
 /// Reads the ACRONYM transforms (`(N, 4, 4)`, float64 or float32) and success labels (`(N,)`,
 /// uint8, bool or int64; nonzero = success), e.g. `Mug_grasps_transforms.npy` and
 /// `Mug_grasps_success.npy`. Counts and shapes must agree.
 pub fn load_acronym_npy(
     transforms_path: impl AsRef<Path>,
     success_path: impl AsRef<Path>,
-) -> Result<(Vec<[[f32; 4]; 4]>, Vec<bool>)> {
+) -> Result<LabelledGrasps> {
     let (tp, sp) = (transforms_path.as_ref(), success_path.as_ref());
     let npy = open_npy(tp)?;
     let shape = npy.shape().to_vec();

@@ -89,7 +89,7 @@ pub fn antipodal_candidates(
                 continue;
             }
             let a = antipodal_angle_deg(p, n, pts[j], normals[j]);
-            if a <= max_angle && best.map_or(true, |(_, b)| a < b) {
+            if a <= max_angle && best.is_none_or(|(_, b)| a < b) {
                 best = Some((j, a));
             }
         }

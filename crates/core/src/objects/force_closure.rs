@@ -24,7 +24,7 @@ pub fn antipodal_angle_deg(p1: P3, n1_outward: P3, p2: P3, n2_outward: P3) -> f3
 
 /// Whether the two contacts are force-closed for friction coefficient `mu` (μ < 0 or NaN: never).
 pub fn force_closure(p1: P3, n1_outward: P3, p2: P3, n2_outward: P3, mu: f32) -> bool {
-    if !(mu >= 0.0) {
+    if mu.is_nan() || mu < 0.0 {
         return false;
     }
     antipodal_angle_deg(p1, n1_outward, p2, n2_outward) <= mu.atan().to_degrees() + 1e-4

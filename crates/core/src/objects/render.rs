@@ -48,7 +48,7 @@ impl Camera {
         if self
             .width
             .checked_mul(self.height)
-            .map_or(true, |n| n > MAX_PIXELS)
+            .is_none_or(|n| n > MAX_PIXELS)
         {
             return bad("image is larger than 64 Mpixel");
         }
@@ -318,7 +318,7 @@ fn ring_cameras_from(
     if n == 0 {
         return Err(CoreError::Config("ring_cameras: n must be ≥ 1".into()));
     }
-    if !(distance.is_finite() && distance > 0.0) || !elevation_deg.is_finite() {
+    if !(distance.is_finite() && distance > 0.0 && elevation_deg.is_finite()) {
         return Err(CoreError::Config(
             "ring_cameras: distance must be finite and > 0, elevation finite".into(),
         ));
@@ -471,7 +471,7 @@ mod tests {
             let m = d.iter().map(|&z| z as f64).sum::<f64>() / n;
             let sd = (d.iter().map(|&z| (z as f64 - m).powi(2)).sum::<f64>() / n).sqrt();
             assert!((m - truth as f64).abs() < 2e-4, "mean {m}");
-            assert!((sd / want as f64 - 1.0).abs() < 0.05, "σ {sd} want {want}");
+            assert!((sd / want - 1.0).abs() < 0.05, "σ {sd} want {want}");
             // Same seed, same image.
             assert_eq!(d, render_depth_noisy(&plane, &cam, &nm).unwrap());
         }

@@ -55,7 +55,7 @@ impl PatchSpec {
         ]
     }
     pub fn validate(&self) -> Result<()> {
-        if self.grid < 4 || self.grid % 2 != 0 {
+        if self.grid < 4 || !self.grid.is_multiple_of(2) {
             return Err(CoreError::Config(format!(
                 "patch grid must be even and ≥ 4, got {}",
                 self.grid

@@ -22,21 +22,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Everything that shapes a synthetic data set.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 pub struct SynthConfig {
     pub spec: PatchSpec,
     pub constraints: GraspConstraints,
     pub augment: Augmentations,
-}
-
-impl Default for SynthConfig {
-    fn default() -> Self {
-        Self {
-            spec: PatchSpec::default(),
-            constraints: GraspConstraints::default(),
-            augment: Augmentations::default(),
-        }
-    }
 }
 
 /// Ground truth of one pair, in the pair's (centroid-normalised) frame.
@@ -84,7 +74,7 @@ impl Generator {
     pub fn sample(&self, index: u64) -> Sample {
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         rng.set_stream(index);
-        let kind = if index % 2 == 0 {
+        let kind = if index.is_multiple_of(2) {
             SampleKind::Positive
         } else {
             SampleKind::random_negative(&mut rng)

@@ -81,12 +81,24 @@ impl Surface {
     fn height_field(&self, spec: &PatchSpec) -> impl Fn(usize, f32, f32, f32, f32) -> f32 {
         let half = spec.side / 2.0;
         let g = spec.grid;
-        let wave_x: Vec<f32> = (0..g).map(|c| self.waves.map_or(0.0, |(_, f)| (f * spec.normalised_uv(c).0).sin())).collect();
-        let wave_y: Vec<f32> = (0..g).map(|r| self.waves.map_or(0.0, |(_, f)| (f * spec.normalised_uv(r * g).1).cos())).collect();
+        let wave_x: Vec<f32> = (0..g)
+            .map(|c| {
+                self.waves
+                    .map_or(0.0, |(_, f)| (f * spec.normalised_uv(c).0).sin())
+            })
+            .collect();
+        let wave_y: Vec<f32> = (0..g)
+            .map(|r| {
+                self.waves
+                    .map_or(0.0, |(_, f)| (f * spec.normalised_uv(r * g).1).cos())
+            })
+            .collect();
         let (tx, ty) = (self.tilt.0.tan(), self.tilt.1.tan());
         let curv = self.curvature.map(|(k1, k2, a)| (k1, k2, a.cos(), a.sin()));
         let waves = self.waves;
-        let bend = self.bend.map(|(a, tau, delta)| (a.cos(), a.sin(), tau, delta.tan() * half * BEND_WIDTH));
+        let bend = self
+            .bend
+            .map(|(a, tau, delta)| (a.cos(), a.sin(), tau, delta.tan() * half * BEND_WIDTH));
         move |k, u, v, xh, yh| {
             let mut z = tx * v + ty * u;
             if let Some((k1, k2, c, s)) = curv {
@@ -123,7 +135,7 @@ impl Surface {
             add(scale(e1, -s), scale(e2, c)),
         );
         let noise = Normal::new(0.0f32, self.noise_sigma.max(0.0)).expect("σ ≥ 0");
-        let half = spec.side / 2.0;
+        let _half = spec.side / 2.0;
         let height = self.height_field(spec);
         let xyz: Vec<P3> = (0..spec.points())
             .map(|k| {
