@@ -49,7 +49,7 @@ fn inside(p: P3, b: &(P3, P3)) -> bool {
     (0..3).all(|k| p[k] >= b.0[k] && p[k] <= b.1[k])
 }
 
-/// Cloud points inside the gripper at this pose.
+/// Cloud points inside the gripper at this pose, counted up to `MAX_POINTS_IN_GRIPPER + 1`.
 pub fn points_in_gripper(
     points: &[P3],
     near: &[usize],
@@ -65,6 +65,8 @@ pub fn points_in_gripper(
             let local = [dot(d, axes[0]), dot(d, axes[1]), dot(d, axes[2])];
             boxes.iter().any(|b| inside(local, b))
         })
+        // Counting stops once the pose is known to collide.
+        .take(MAX_POINTS_IN_GRIPPER + 1)
         .count()
 }
 
@@ -89,9 +91,10 @@ pub fn grasp_pose(
         normalize(e1)
     };
     let e2 = cross(y, e1);
-    let reach = (width / 2.0 + g.finger_thickness_m + CLEARANCE)
-        .hypot(g.finger_depth_m + g.palm_depth_m)
-        + g.palm_width_m;
+    // The farthest corner of any gripper box from the grasp centre.
+    let side = (width / 2.0 + CLEARANCE + g.finger_thickness_m).max(g.palm_width_m / 2.0);
+    let back = g.finger_depth_m + g.palm_depth_m - TIP_BEYOND_CONTACTS;
+    let reach = norm([back.max(TIP_BEYOND_CONTACTS), side, g.finger_width_m / 2.0]);
     let near = index.within(&centre, reach);
     let mut angles: Vec<f32> = (0..steps)
         .map(|k| k as f32 / steps as f32 * std::f32::consts::TAU)
