@@ -32,6 +32,10 @@ enum Command {
     Detect(commands::detect::Args),
     /// Plot a training run's loss and accuracy curves (PNG).
     PlotTraining(commands::plot_training::Args),
+    /// Simulated depth images of a mesh from two opposing (or N) viewpoints.
+    Render(commands::render::Args),
+    /// Object-level evaluation on meshes: thesis protocol, physical validity, baselines, ACRONYM.
+    EvalObjects(commands::eval_objects::Args),
 }
 
 fn main() {
@@ -41,6 +45,8 @@ fn main() {
         Command::Eval(a) => commands::eval::run(a),
         Command::Train(a) => commands::train::run(a),
         Command::Detect(a) => commands::detect::run(a),
+        Command::Render(a) => commands::render::run(a),
+        Command::EvalObjects(a) => commands::eval_objects::run(a),
         Command::PlotTraining(a) => commands::plot_training::run(a),
     };
     if let Err(e) = result {

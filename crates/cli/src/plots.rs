@@ -145,7 +145,7 @@ pub fn grouped_bars(
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .x_labels(n)
+        .x_labels(n + 1)
         .x_label_formatter(&|x| names.get(x.floor() as usize).cloned().unwrap_or_default())
         .y_desc(y_label)
         .label_style(("sans-serif", 13))

@@ -10,6 +10,7 @@ pub mod dataset;
 pub mod detect;
 pub mod error;
 pub mod eval;
+pub mod evaluation;
 pub mod geometry;
 pub mod mesh;
 pub mod objects;

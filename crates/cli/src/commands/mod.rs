@@ -1,6 +1,8 @@
 pub mod detect;
 pub mod eval;
+pub mod eval_objects;
 pub mod plot_training;
+pub mod render;
 pub mod synth;
 pub mod train;
 

@@ -1,0 +1,764 @@
+//! `rcvgrasp eval-objects`: the object-level protocol on every mesh of a folder — the learned
+//! model, the analytic scorer and the antipodal sampler, each on mesh-sampled and rendered two-view
+//! clouds — plus ACRONYM agreement; writes `report.md`, `report.json` and PNG figures. The measuring
+//! lives in `rcvgrasp_core::evaluation`; this file orchestrates and writes files.
+use super::{progress_bar, DEFAULT_WEIGHTS};
+use crate::plots::{cloud_picture, grouped_bars, histograms, line_panels, Series};
+use anyhow::{bail, Context};
+use plotters::style::RGBColor;
+use rcvgrasp_core::cloud::io::{load_mesh, Units};
+use rcvgrasp_core::detect::gripper::Gripper;
+use rcvgrasp_core::detect::output::marker_points_coloured;
+use rcvgrasp_core::evaluation::summary::{ObjectReport, REPORT_SCHEMA, THESIS_FRACTION_GRASPABLE};
+use rcvgrasp_core::evaluation::{
+    acronym_patches, agreement, evaluate_method, means, mesh_cloud, mu_key, rendered_cloud,
+    thesis_row, AcronymAgreement, CloudKind, EvalReport, MeshTruth, Method, MethodResult,
+    ProtocolConfig, SensorSetup, FRICTION_SWEEP, HEADLINE_MU, THESIS_TABLE_4_1,
+};
+use rcvgrasp_core::geometry::P3;
+use rcvgrasp_core::mesh::TriMesh;
+use rcvgrasp_core::objects::load_acronym_npy;
+use rcvgrasp_core::scorer::{AnalyticScorer, PairScorer};
+use rcvgrasp_core::{GraspConstraints, PatchSpec};
+use rcvgrasp_model::LearnedScorer;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Where the development data keeps the ACRONYM mug.
+pub const DEFAULT_ACRONYM: &str = "/work/shared/data/grasps/acronym";
+/// The files `--acronym` must hold.
+const ACRONYM_FILES: [&str; 3] = [
+    "Mug_scaled_metres.ply",
+    "Mug_grasps_transforms.npy",
+    "Mug_grasps_success.npy",
+];
+/// Points drawn in the object pictures (more only blackens them and grows the PNG).
+const PICTURE_POINTS: usize = 12_000;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Folder searched recursively for meshes (.ply with faces, .obj, .stl; mm detected by size).
+    #[arg(long)]
+    pub meshes: PathBuf,
+    /// Output folder for report.md, report.json and the PNGs (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, default_value = DEFAULT_WEIGHTS)]
+    pub weights: PathBuf,
+    /// Gripper preset (piper, franka, robotiq-2f85) or a TOML file.
+    #[arg(long, default_value = "piper")]
+    pub gripper: String,
+    /// Contact centres per cloud (thesis: 200); all ordered pairs are scored.
+    #[arg(long, default_value_t = 200)]
+    pub samples: usize,
+    /// Points sampled from each mesh for the mesh cloud.
+    #[arg(long, default_value_t = 100_000)]
+    pub mesh_points: usize,
+    /// ACRONYM folder (Mug_scaled_metres.ply, Mug_grasps_{transforms,success}.npy); by default
+    /// the development data's, when it exists.
+    #[arg(long)]
+    pub acronym: Option<PathBuf>,
+    /// Smoke test: 60 samples, 30 000 mesh points, coarser truth, 400 ACRONYM grasps.
+    #[arg(long)]
+    pub quick: bool,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// Mesh files under `dir`, recursively, sorted by path.
+fn find_meshes(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let entries = std::fs::read_dir(&d).with_context(|| format!("reading {}", d.display()))?;
+        for e in entries {
+            let p = e?.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if matches!(
+                p.extension()
+                    .and_then(|e| e.to_str())
+                    .map(|e| e.to_ascii_lowercase())
+                    .as_deref(),
+                Some("ply" | "obj" | "stl")
+            ) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "mesh".into())
+}
+
+/// Every `step`-th point, about `n` of them.
+fn thin(points: &[P3], n: usize) -> Vec<P3> {
+    let step = (points.len() / n.max(1)).max(1);
+    points.iter().step_by(step).copied().collect()
+}
+
+/// Look along the mesh's thinnest bounding-box axis (flat tools from above, boxes from the side),
+/// with the longest remaining axis up.
+fn picture_view(mesh: &TriMesh) -> (P3, P3) {
+    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+    for v in &mesh.vertices {
+        for k in 0..3 {
+            lo[k] = lo[k].min(v[k]);
+            hi[k] = hi[k].max(v[k]);
+        }
+    }
+    let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| ext[a].total_cmp(&ext[b]));
+    let axis = |k: usize, s: f32| {
+        let mut v = [0.0; 3];
+        v[k] = s;
+        v
+    };
+    (axis(order[0], -1.0), axis(order[2], 1.0))
+}
+
+fn rgb(c: [u8; 3]) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
+}
+
+/// The protocol's definitions, written into both reports.
+fn protocol_notes(
+    cfg: &ProtocolConfig,
+    mesh_points: usize,
+    sensor: &SensorSetup,
+    gripper: &Gripper,
+) -> Vec<String> {
+    let n = &sensor.noise;
+    vec![
+        format!(
+            "Thesis protocol per cloud: {} contact centres (farthest-point sampling), a 20 mm Extent patch at each, all ordered pairs scored (`all_pairs`), threshold {}, NMS (METHOD §5, β = 0.5), top {} collision-free grasps for gripper `{}` ({:.0}–{:.0} mm).",
+            cfg.detect.samples, cfg.detect.threshold, cfg.detect.top_k, gripper.name, gripper.min_opening_m * 1e3, gripper.max_opening_m * 1e3
+        ),
+        format!("Clouds: `mesh` = {mesh_points} area-uniform mesh samples with the mesh's outward normals; `rendered` = two opposing ray-cast depth views ({}×{}, f = {} px, {:.2} m away, 15° up), noise σ(z) = {:.1} mm + {:.1} mm/m²·z², dropout beyond {}° incidence, {} mm quantisation, fused in the mesh frame; its normals are estimated by `detect` (PCA, k = 30) and oriented toward the viewpoints.",
+            sensor.width, sensor.height, sensor.fx, sensor.distance, n.sigma * 1e3, n.sigma_quadratic * 1e3, n.grazing_dropout_deg, n.quantisation.map_or(0.0, |q| q * 1e3)),
+        "Both clouds go through `detect`'s preprocessing (1 mm voxels, statistical outlier removal).".into(),
+        "fraction graspable = pairs scored > 0.5 / pairs scored (thesis ≈ 1.2 %). after NMS = graspable candidates kept by NMS (the thesis' 'kept').".into(),
+        "Analytic validity = share of the NMS survivors (antipodal: of its pairs) meeting METHOD §1 (20–80 mm, ≤ 8°, lateral ≤ 10 mm) plus outwardness, measured at the patch centres with the mesh-true outward normals (mean normal of the mesh samples within 3 mm of the nearest of 100 000 samples: scanned facets scatter by degrees); the column `cloud n` uses the patch-plane normals estimated from the cloud instead.".into(),
+        "Physical validity of each returned grasp on the true mesh: the closing line through the grasp centre along the closing axis is cast from jaws opened to the maximum; the real contacts' opening must be within the gripper's range, the gripper boxes at the detected pose and opening must not touch the mesh, and the real contacts must be force-closed (two point contacts with Coulomb friction: the contact line inside both friction cones of half-angle atan μ; no torsional friction).".into(),
+        "P@k = valid grasps among the first k returned, divided by k: a method returning fewer than k grasps is charged for the missing ones.".into(),
+        format!("Coverage = fraction of the object's graspable surface within {:.0} mm of a contact of the returned grasps. Graspable surface = those of {} mesh samples that are a contact of a force-closed (μ = {}) antipodal pair within the gripper's range whose jaws really touch there (`antipodal_candidates` with the mesh check, every sample a seed). `coverage_valid` (JSON) counts only the real contacts of grasps valid at μ = 0.5.",
+            cfg.coverage_radius * 1e3, cfg.graspable_samples, cfg.antipodal_mu),
+        format!("Baselines: `analytic` = the thesis' rule-based scorer in the same pipeline; `antipodal` = the classic sampler ({} seeds on the preprocessed cloud, cone atan {}, best partner per seed, no mesh) → poses collision-free against the cloud → best {} by antipodal score.", cfg.detect.samples, cfg.antipodal_mu, cfg.detect.top_k),
+    ]
+}
+
+/// One object: truth, both clouds, every method; failures are recorded, not fatal.
+#[allow(clippy::too_many_arguments)]
+fn evaluate_object(
+    path: &Path,
+    methods: &[Method],
+    spec: &PatchSpec,
+    gripper: &Gripper,
+    cfg: &ProtocolConfig,
+    sensor: &SensorSetup,
+    mesh_points: usize,
+    seed: u64,
+    out: &Path,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<ObjectReport> {
+    let name = stem(path);
+    let mesh = load_mesh(path, Units::Auto)?;
+    let truth = MeshTruth::new(&mesh, gripper, cfg, seed)
+        .with_context(|| format!("{name}: ground truth"))?;
+    bar.inc(1);
+    let mut report = ObjectReport {
+        object: name.clone(),
+        mesh: path.display().to_string(),
+        graspable_surface_fraction: truth.surface.fraction(),
+        results: Vec::new(),
+        errors: Vec::new(),
+    };
+    let (view, up) = picture_view(&mesh);
+    for kind in CloudKind::ALL {
+        let cloud = match kind {
+            CloudKind::Mesh => mesh_cloud(&mesh, mesh_points, seed),
+            CloudKind::Rendered => rendered_cloud(&mesh, sensor, seed),
+        };
+        let cloud = match cloud {
+            Ok(c) => c,
+            Err(e) => {
+                report.errors.push(format!("{}: {e}", kind.name()));
+                bar.inc(methods.len() as u64);
+                continue;
+            }
+        };
+        for m in methods {
+            match evaluate_method(&cloud, kind, &truth, m, spec, gripper, cfg) {
+                Ok(r) => report.results.push(r),
+                Err(e) => report
+                    .errors
+                    .push(format!("{} / {}: {e}", kind.name(), m.name())),
+            }
+            bar.inc(1);
+        }
+        // One picture per object, of the realistic case (keeps the report folder small).
+        if let Some(r) = report
+            .result(kind, "model")
+            .filter(|_| kind == CloudKind::Rendered)
+        {
+            let marks: Vec<(P3, RGBColor)> = marker_points_coloured(&r.detected, gripper)
+                .into_iter()
+                .map(|(p, c)| (p, rgb(c)))
+                .collect();
+            let file = out.join(format!("{name}_grasps.png"));
+            let title = format!(
+                "{name} ({} cloud): model top {} grasps, red 0.5 → green 1.0",
+                kind.name(),
+                r.detected.len()
+            );
+            if let Err(e) = cloud_picture(
+                &file,
+                &title,
+                &thin(&cloud.points, PICTURE_POINTS),
+                &marks,
+                view,
+                up,
+            ) {
+                report.errors.push(format!("{}: picture: {e}", kind.name()));
+            }
+        }
+    }
+    plot_object(&report, out)?;
+    Ok(report)
+}
+
+/// Per-object precision bars (μ = 0.5) and pair-score histograms.
+fn plot_object(o: &ObjectReport, out: &Path) -> anyhow::Result<()> {
+    // Groups are k (grouped_bars labels every other group: P@5 is the unlabelled middle one),
+    // bars are method × cloud.
+    let labels: Vec<String> = [1, 5, 10].iter().map(|k| format!("P@{k}")).collect();
+    let names: Vec<String> = CloudKind::ALL
+        .iter()
+        .flat_map(|c| ["model", "analytic", "antipodal"].map(|m| format!("{m} ({})", c.name())))
+        .collect();
+    let series: Vec<(&str, Vec<f64>)> = CloudKind::ALL
+        .iter()
+        .flat_map(|&c| ["model", "analytic", "antipodal"].map(|m| (c, m)))
+        .zip(&names)
+        .map(|((c, m), n)| {
+            let v = [1, 5, 10]
+                .iter()
+                .map(|&k| {
+                    o.result(c, m)
+                        .and_then(|r| r.precision(k, HEADLINE_MU))
+                        .unwrap_or(0.0)
+                })
+                .collect();
+            (n.as_str(), v)
+        })
+        .collect();
+    grouped_bars(
+        &out.join(format!("{}_precision.png", o.object)),
+        &format!(
+            "{}: physically valid grasps among the top 1 / 5 / 10 (μ = 0.5)",
+            o.object
+        ),
+        "precision",
+        &labels,
+        &series,
+    )?;
+    let scored: Vec<&MethodResult> = o
+        .results
+        .iter()
+        .filter(|r| !r.pair_scores.is_empty())
+        .collect();
+    if scored.is_empty() {
+        return Ok(());
+    }
+    let names: Vec<String> = scored
+        .iter()
+        .map(|r| format!("{} ({})", r.method, r.cloud.name()))
+        .collect();
+    let lines: Vec<Series> = scored
+        .iter()
+        .zip(&names)
+        .map(|(r, n)| (n.as_str(), score_histogram(&r.pair_scores)))
+        .collect();
+    line_panels(
+        &out.join(format!("{}_scores.png", o.object)),
+        &[(
+            &format!("{}: scores of all ordered pairs", o.object),
+            "score (grasp probability)",
+            "fraction of pairs (log)",
+            lines,
+            true,
+        )],
+    )
+}
+
+/// 20-bin histogram of scores in [0, 1] as fractions; empty bins are NaN so a log axis skips them
+/// (almost every pair scores near 0, which a linear axis turns into one spike).
+fn score_histogram(v: &[f32]) -> Vec<(f64, f64)> {
+    let bins = 20;
+    let mut h = vec![0usize; bins];
+    for &x in v {
+        h[((x.clamp(0.0, 1.0) * bins as f32) as usize).min(bins - 1)] += 1;
+    }
+    let total = v.len().max(1) as f64;
+    h.iter()
+        .enumerate()
+        .map(|(i, &c)| {
+            (
+                (i as f64 + 0.5) / bins as f64,
+                if c == 0 { f64::NAN } else { c as f64 / total },
+            )
+        })
+        .collect()
+}
+
+/// ACRONYM agreement of every scorer and of the analytic force-closure check.
+fn acronym(
+    dir: &Path,
+    scorers: &[&dyn PairScorer],
+    spec: &PatchSpec,
+    quick: bool,
+    seed: u64,
+    out: &Path,
+) -> anyhow::Result<(Vec<AcronymAgreement>, String)> {
+    let started = Instant::now();
+    let [mesh_file, transforms, success] = ACRONYM_FILES.map(|f| dir.join(f));
+    let mesh = load_mesh(mesh_file, Units::Metres)?;
+    let (mut t, mut ok) = load_acronym_npy(transforms, success)?;
+    if quick {
+        t.truncate(400);
+        ok.truncate(400);
+    }
+    let samples = if quick { 60_000 } else { 150_000 };
+    let prep = acronym_patches(&mesh, &t, &ok, spec, samples, seed)?;
+    let d_min = GraspConstraints::default().d_min;
+    let mut out_rows = Vec::new();
+    let mut model_scores = None;
+    for s in scorers {
+        let scores = prep.score(*s)?;
+        out_rows.push(agreement(s.name(), &scores, &ok, 0.5)?);
+        if s.name() == "model" {
+            model_scores = Some(scores);
+        }
+    }
+    let fc_threshold = HEADLINE_MU.atan().cos();
+    out_rows.push(agreement(
+        "force closure μ=0.5 (mesh contacts)",
+        &prep.force_closure_scores(),
+        &ok,
+        fc_threshold,
+    )?);
+    if let Some(scores) = model_scores {
+        let split = |want: bool| -> Vec<f32> {
+            scores
+                .iter()
+                .zip(&ok)
+                .filter(|(_, &l)| l == want)
+                .filter_map(|(s, _)| *s)
+                .collect()
+        };
+        histograms(
+            &out.join("acronym_model_scores.png"),
+            "ACRONYM mug: model scores by FleX outcome",
+            &[("success", split(true)), ("failure", split(false))],
+        )?;
+    }
+    let note = format!(
+        "ACRONYM mug: {} grasps ({} FleX successes); {} miss the mesh along the closing line, {} have a contact where no 20 mm patch could be cut (both unmapped: predicted negative for accuracy, left out of the AUC). Patches cut from {samples} mesh samples. Force closure uses cos(cone angle) > cos(atan 0.5). Of the mapped grasps, {} successes and {} failures have contacts closer than {:.0} mm (the thesis' Dmin: the scorers are trained to reject those, FleX's Panda has no minimum). {:.1} s.",
+        t.len(),
+        ok.iter().filter(|&&l| l).count(),
+        prep.no_contacts,
+        prep.no_patch,
+        prep.mapped_narrower_than(d_min, true),
+        prep.mapped_narrower_than(d_min, false),
+        d_min * 1e3,
+        started.elapsed().as_secs_f64()
+    );
+    Ok((out_rows, note))
+}
+
+fn pct(v: Option<f64>) -> String {
+    v.map_or("–".into(), |v| format!("{:.1}", 100.0 * v))
+}
+fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map_or("–".into(), |v| v.to_string())
+}
+fn p(r: &MethodResult, k: usize, mu: f32) -> String {
+    r.precision(k, mu).map_or("–".into(), |v| format!("{v:.1}"))
+}
+
+/// Valid (μ = 0.5) over returned grasps of one cloud × method, summed over the objects.
+fn valid_of_returned(rep: &EvalReport, cloud: CloudKind, method: &str) -> String {
+    let (mut valid, mut returned) = (0, 0);
+    for r in rep.objects.iter().filter_map(|o| o.result(cloud, method)) {
+        returned += r.grasps.len();
+        valid += r
+            .grasps
+            .iter()
+            .filter(|g| g.check.valid(HEADLINE_MU))
+            .count();
+    }
+    format!("{valid} / {returned}")
+}
+
+/// `report.md`.
+fn markdown(rep: &EvalReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Object-level evaluation (`rcvgrasp eval-objects`)\n");
+    for line in &rep.protocol {
+        let _ = writeln!(s, "- {line}");
+    }
+    let _ = writeln!(s, "\nRuntime: {:.0} s.\n", rep.runtime_s);
+
+    let _ = writeln!(s, "## Per object, cloud and method (P@k at μ = 0.5)\n");
+    let _ = writeln!(s, "| object | cloud | method | patches | pairs scored | graspable % | after NMS | analytic valid % (mesh n) | (cloud n) | grasps | P@1 | P@5 | P@10 | coverage % | detect s |");
+    let _ = writeln!(
+        s,
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for o in &rep.objects {
+        for r in &o.results {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+                o.object,
+                r.cloud.name(),
+                r.method,
+                opt(r.patches),
+                opt(r.pairs_scored),
+                r.fraction_graspable
+                    .map_or("–".into(), |f| format!("{:.2}", 100.0 * f)),
+                opt(r.after_nms),
+                r.analytic_validity
+                    .percent
+                    .map_or("–".into(), |v| format!("{v:.1} ({})", r.candidates)),
+                r.analytic_validity_cloud_normals
+                    .percent
+                    .map_or("–".into(), |v| format!("{v:.1}")),
+                r.grasps.len(),
+                p(r, 1, HEADLINE_MU),
+                p(r, 5, HEADLINE_MU),
+                p(r, 10, HEADLINE_MU),
+                pct(r.coverage),
+                r.seconds
+            );
+        }
+        for e in &o.errors {
+            let _ = writeln!(
+                s,
+                "| {} | error | {} | | | | | | | | | | | | |",
+                o.object,
+                e.replace('|', "/")
+            );
+        }
+    }
+
+    let _ = writeln!(s, "\n## Means over objects\n");
+    let _ = writeln!(s, "| cloud | method | objects | graspable % | after NMS | analytic valid % | P@1 | P@5 | P@10 | valid / returned | coverage % |");
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let key = mu_key(HEADLINE_MU);
+    for m in &rep.means {
+        let g = |map: &std::collections::BTreeMap<String, f64>| {
+            map.get(&key).map_or("–".into(), |v| format!("{v:.2}"))
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            m.cloud.name(),
+            m.method,
+            m.objects,
+            m.fraction_graspable
+                .map_or("–".into(), |f| format!("{:.2}", 100.0 * f)),
+            m.after_nms.map_or("–".into(), |v| format!("{v:.1}")),
+            m.analytic_validity_percent
+                .map_or("–".into(), |v| format!("{v:.1}")),
+            g(&m.precision_at_1),
+            g(&m.precision_at_5),
+            g(&m.precision_at_10),
+            valid_of_returned(rep, m.cloud, &m.method),
+            pct(m.coverage)
+        );
+    }
+    let _ = writeln!(s, "\n`valid / returned`: grasps valid at μ = 0.5 over grasps returned, summed over objects (precision without the charge for missing grasps).");
+
+    let _ = writeln!(s, "\n## Friction sweep: P@10 (and P@1) per μ\n");
+    let head: Vec<String> = FRICTION_SWEEP.iter().map(|mu| format!("μ={mu}")).collect();
+    let _ = writeln!(s, "| object | cloud | method | {} |", head.join(" | "));
+    let _ = writeln!(s, "|---|---|---|{}", "---:|".repeat(FRICTION_SWEEP.len()));
+    for o in &rep.objects {
+        for r in &o.results {
+            let cells: Vec<String> = FRICTION_SWEEP
+                .iter()
+                .map(|&mu| format!("{} ({})", p(r, 10, mu), p(r, 1, mu)))
+                .collect();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} |",
+                o.object,
+                r.cloud.name(),
+                r.method,
+                cells.join(" | ")
+            );
+        }
+    }
+    for m in &rep.means {
+        let cells: Vec<String> = FRICTION_SWEEP
+            .iter()
+            .map(|&mu| {
+                let k = mu_key(mu);
+                format!(
+                    "{} ({})",
+                    m.precision_at_10
+                        .get(&k)
+                        .map_or("–".into(), |v| format!("{v:.2}")),
+                    m.precision_at_1
+                        .get(&k)
+                        .map_or("–".into(), |v| format!("{v:.2}"))
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "| **mean** | {} | {} | {} |",
+            m.cloud.name(),
+            m.method,
+            cells.join(" | ")
+        );
+    }
+
+    let _ = writeln!(s, "\n## Beside the thesis' Table 4.1 (learned model)\n");
+    let _ = writeln!(s, "Thesis: about {:.1} % of all pairs graspable; kept = NMS survivors, valid = analytic check.\n", 100.0 * THESIS_FRACTION_GRASPABLE);
+    let _ = writeln!(s, "| object | thesis kept | thesis valid % | mesh: kept | valid % (mesh n) | valid % (cloud n) | graspable % | rendered: kept | valid % (mesh n) | valid % (cloud n) | graspable % |");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for o in &rep.objects {
+        let t = thesis_row(&o.object);
+        let mut cells = vec![
+            o.object.clone(),
+            t.map_or("–".into(), |t| t.kept.to_string()),
+            t.map_or("–".into(), |t| format!("{:.1}", t.valid_percent)),
+        ];
+        for kind in CloudKind::ALL {
+            match o.result(kind, "model") {
+                Some(r) => cells.extend([
+                    opt(r.after_nms),
+                    r.analytic_validity
+                        .percent
+                        .map_or("–".into(), |v| format!("{v:.1}")),
+                    r.analytic_validity_cloud_normals
+                        .percent
+                        .map_or("–".into(), |v| format!("{v:.1}")),
+                    r.fraction_graspable
+                        .map_or("–".into(), |f| format!("{:.2}", 100.0 * f)),
+                ]),
+                None => cells.extend(["–".to_string(), "–".into(), "–".into(), "–".into()]),
+            }
+        }
+        let _ = writeln!(s, "| {} |", cells.join(" | "));
+    }
+    for t in THESIS_TABLE_4_1
+        .iter()
+        .filter(|t| !rep.objects.iter().any(|o| o.object.contains(t.key)))
+    {
+        let _ = writeln!(
+            s,
+            "| {} (not evaluated) | {} | {:.1} | | | | | | | | |",
+            t.object, t.kept, t.valid_percent
+        );
+    }
+
+    let _ = writeln!(s, "\n## ACRONYM agreement (FleX success labels)\n");
+    if let Some(n) = &rep.acronym_note {
+        let _ = writeln!(s, "{n}\n");
+    }
+    if !rep.acronym.is_empty() {
+        let _ = writeln!(s, "| predictor | grasps | successes | mapped | unmapped | ROC AUC (mapped) | accuracy (all) | accuracy (mapped) | TP | FP | TN | FN |");
+        let _ = writeln!(
+            s,
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        );
+        for a in &rep.acronym {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {:.3} | {} | {} | {} | {} | {} |",
+                a.predictor,
+                a.grasps,
+                a.successes,
+                a.mapped,
+                a.unmapped,
+                a.auc.map_or("–".into(), |v| format!("{v:.3}")),
+                a.accuracy,
+                a.accuracy_mapped.map_or("–".into(), |v| format!("{v:.3}")),
+                a.true_positives,
+                a.false_positives,
+                a.true_negatives,
+                a.false_negatives
+            );
+        }
+    }
+    let _ = writeln!(s, "\n## Figures\n");
+    for o in &rep.objects {
+        let _ = writeln!(
+            s,
+            "- {0}: [precision]({0}_precision.png), [scores]({0}_scores.png), [model grasps on the rendered cloud]({0}_grasps.png)",
+            o.object
+        );
+    }
+    if !rep.acronym.is_empty() {
+        let _ = writeln!(
+            s,
+            "- ACRONYM: [model scores by outcome](acronym_model_scores.png)"
+        );
+    }
+    s
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let started = Instant::now();
+    if a.samples < 2 {
+        bail!("--samples must be at least 2, got {}", a.samples);
+    }
+    if a.mesh_points < 1000 {
+        bail!(
+            "--mesh-points must be at least 1000 (a 20 mm patch needs a dense cloud), got {}",
+            a.mesh_points
+        );
+    }
+    // An explicit ACRONYM folder is checked before the long per-object loop, not after it.
+    if let Some(dir) = &a.acronym {
+        for f in ACRONYM_FILES {
+            if !dir.join(f).is_file() {
+                bail!("--acronym {}: {f} is missing", dir.display());
+            }
+        }
+    }
+    let meshes = find_meshes(&a.meshes)?;
+    if meshes.is_empty() {
+        bail!("no .ply/.obj/.stl files under {}", a.meshes.display());
+    }
+    let spec = PatchSpec::default();
+    let gripper = Gripper::load(&a.gripper)?;
+    let model = LearnedScorer::load(&a.weights, &spec)
+        .with_context(|| format!("loading the model weights {}", a.weights.display()))?;
+    let analytic = AnalyticScorer::new(spec, GraspConstraints::default());
+    let mut cfg = ProtocolConfig::default();
+    cfg.detect.samples = a.samples;
+    cfg.detect.seed = a.seed;
+    let mut mesh_points = a.mesh_points;
+    if a.quick {
+        cfg.detect.samples = a.samples.min(60);
+        cfg.true_normal_samples = 30_000;
+        cfg.graspable_samples = 1500;
+        mesh_points = mesh_points.min(30_000);
+    }
+    let sensor = SensorSetup::default();
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+
+    let methods = [
+        Method::Scorer(&model),
+        Method::Scorer(&analytic),
+        Method::Antipodal,
+    ];
+    let steps_per_mesh = 1 + CloudKind::ALL.len() * methods.len();
+    let bar = progress_bar((meshes.len() * steps_per_mesh) as u64, "eval-objects");
+    let mut objects = Vec::new();
+    for path in &meshes {
+        let t = Instant::now();
+        match evaluate_object(
+            path,
+            &methods,
+            &spec,
+            &gripper,
+            &cfg,
+            &sensor,
+            mesh_points,
+            a.seed,
+            &a.out,
+            &bar,
+        ) {
+            Ok(o) => {
+                bar.println(format!("{}: {:.0} s", o.object, t.elapsed().as_secs_f64()));
+                objects.push(o);
+            }
+            Err(e) => bar.println(format!("warning: {} skipped: {e:#}", path.display())),
+        }
+    }
+    bar.finish_and_clear();
+
+    let acronym_dir = a.acronym.clone().or_else(|| {
+        let d = PathBuf::from(DEFAULT_ACRONYM);
+        d.is_dir().then_some(d)
+    });
+    let (acronym_rows, acronym_note) = match &acronym_dir {
+        Some(dir) => {
+            eprintln!("ACRONYM agreement on {} …", dir.display());
+            match acronym(dir, &[&model, &analytic], &spec, a.quick, a.seed, &a.out) {
+                Ok((rows, note)) => (rows, Some(note)),
+                // An explicitly requested folder that cannot be read is an error; the default one
+                // is optional.
+                Err(e) if a.acronym.is_some() => {
+                    return Err(e.context(format!("ACRONYM in {}", dir.display())))
+                }
+                Err(e) => (Vec::new(), Some(format!("ACRONYM skipped: {e:#}"))),
+            }
+        }
+        None => (
+            Vec::new(),
+            Some("ACRONYM skipped: no folder given and the default one is absent.".into()),
+        ),
+    };
+
+    let report = EvalReport {
+        schema: REPORT_SCHEMA,
+        protocol: {
+            let mut notes = protocol_notes(&cfg, mesh_points, &sensor, &gripper);
+            notes.insert(0, format!("Model weights: `{}`.", a.weights.display()));
+            notes
+        },
+        means: means(&objects),
+        objects,
+        thesis_table_4_1: THESIS_TABLE_4_1.to_vec(),
+        acronym: acronym_rows,
+        acronym_note,
+        runtime_s: started.elapsed().as_secs_f64(),
+    };
+    std::fs::write(
+        a.out.join("report.json"),
+        serde_json::to_vec_pretty(&report)?,
+    )
+    .with_context(|| format!("writing {}", a.out.join("report.json").display()))?;
+    std::fs::write(a.out.join("report.md"), markdown(&report))
+        .with_context(|| format!("writing {}", a.out.join("report.md").display()))?;
+    for m in &report.means {
+        println!(
+            "{:<9} {:<10} P@10(μ=0.5) {}  graspable {}  after NMS {}",
+            m.cloud.name(),
+            m.method,
+            m.precision_at_10
+                .get(&mu_key(HEADLINE_MU))
+                .map_or("–".into(), |v| format!("{v:.2}")),
+            m.fraction_graspable
+                .map_or("–".into(), |f| format!("{:.2} %", 100.0 * f)),
+            m.after_nms.map_or("–".into(), |v| format!("{v:.1}"))
+        );
+    }
+    for r in &report.acronym {
+        println!(
+            "ACRONYM {:<36} AUC {}  accuracy {:.3}",
+            r.predictor,
+            r.auc.map_or("–".into(), |v| format!("{v:.3}")),
+            r.accuracy
+        );
+    }
+    eprintln!(
+        "wrote {} ({:.0} s)",
+        a.out.join("report.md").display(),
+        report.runtime_s
+    );
+    Ok(())
+}

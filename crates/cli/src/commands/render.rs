@@ -1,0 +1,190 @@
+//! `rcvgrasp render`: simulated depth images of a mesh (ray cast, with sensor noise) from the
+//! thesis' two opposing viewpoints or a ring of N, written so `rcvgrasp detect` can read them back:
+//! `depth_K.npy` (float32 metres, H×W, 0 = no reading), `K.txt`, `extrinsic_K.txt` (camera → mesh
+//! frame) and the fused cloud `fused.ply`.
+use anyhow::{bail, Context};
+use rcvgrasp_core::cloud::io::{load_mesh, Units};
+use rcvgrasp_core::detect::output::write_all;
+use rcvgrasp_core::evaluation::SensorSetup;
+use rcvgrasp_core::objects::render::{depth_to_world_cloud, render_depth_noisy_indexed};
+use rcvgrasp_core::objects::{MeshIndex, NoiseModel};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Mesh to render (.ply with faces, .obj, .stl).
+    #[arg(long)]
+    pub mesh: PathBuf,
+    /// Output folder (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// 2: the thesis' opposing pair (front/back, 15° up); other N: a ring around the object.
+    #[arg(long, default_value_t = 2)]
+    pub views: usize,
+    /// Camera distance from the bounding-box centre (m).
+    #[arg(long, default_value_t = 0.5)]
+    pub distance: f32,
+    /// Elevation of a ring of N ≠ 2 views (degrees).
+    #[arg(long, default_value_t = 15.0)]
+    pub elevation_deg: f32,
+    #[arg(long, default_value_t = 640)]
+    pub width: usize,
+    #[arg(long, default_value_t = 480)]
+    pub height: usize,
+    #[arg(long, default_value_t = 615.0)]
+    pub fx: f32,
+    /// Defaults to fx.
+    #[arg(long)]
+    pub fy: Option<f32>,
+    /// Defaults to the image centre.
+    #[arg(long)]
+    pub cx: Option<f32>,
+    #[arg(long)]
+    pub cy: Option<f32>,
+    /// Constant depth noise σ (mm).
+    #[arg(long, default_value_t = 0.5)]
+    pub noise_sigma_mm: f32,
+    /// Depth noise growing with depth²: σ(z) = sigma + this · z² (mm per m²).
+    #[arg(long, default_value_t = 1.5)]
+    pub noise_quadratic_mm: f32,
+    /// Surfaces seen at more than this incidence are lost (degrees; 90 keeps all).
+    #[arg(long, default_value_t = 75.0)]
+    pub dropout_deg: f32,
+    /// Depth quantisation step (mm; 0 = none).
+    #[arg(long, default_value_t = 0.5)]
+    pub quantisation_mm: f32,
+    /// Units of the mesh file: m, mm, or auto.
+    #[arg(long, default_value = "auto")]
+    pub units: String,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// The sensor the flags describe.
+pub fn setup(a: &Args) -> anyhow::Result<SensorSetup> {
+    if a.width == 0 || a.height == 0 {
+        bail!("--width and --height must be positive");
+    }
+    let mm = |v: f32, name: &str| -> anyhow::Result<f32> {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("--{name} must be a number ≥ 0, got {v}");
+        }
+        Ok(v / 1000.0)
+    };
+    let q = mm(a.quantisation_mm, "quantisation-mm")?;
+    Ok(SensorSetup {
+        width: a.width,
+        height: a.height,
+        fx: a.fx,
+        fy: a.fy.unwrap_or(a.fx),
+        cx: a.cx.unwrap_or((a.width as f32 - 1.0) / 2.0),
+        cy: a.cy.unwrap_or((a.height as f32 - 1.0) / 2.0),
+        distance: a.distance,
+        elevation_deg: a.elevation_deg,
+        noise: NoiseModel {
+            sigma: mm(a.noise_sigma_mm, "noise-sigma-mm")?,
+            sigma_quadratic: mm(a.noise_quadratic_mm, "noise-quadratic-mm")?,
+            grazing_dropout_deg: a.dropout_deg,
+            quantisation: (q > 0.0).then_some(q),
+            seed: a.seed,
+        },
+    })
+}
+
+/// NumPy v1 `.npy` of a row-major float32 `h × w` image (written by hand: the CLI needs no npy crate).
+fn npy_f32(values: &[f32], h: usize, w: usize) -> Vec<u8> {
+    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({h}, {w}), }}");
+    // Magic (6) + version (2) + length (2) + header + '\n' must be a multiple of 64.
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + 4 * values.len());
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for v in values {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+/// Rows of numbers, one line each (shortest round-trip formatting).
+fn matrix_text<const C: usize>(rows: &[[f32; C]]) -> Vec<u8> {
+    let mut s = String::new();
+    for r in rows {
+        let line: Vec<String> = r.iter().map(|v| v.to_string()).collect();
+        let _ = writeln!(s, "{}", line.join(" "));
+    }
+    s.into_bytes()
+}
+
+/// ASCII PLY of points only.
+pub fn points_ply(points: &[[f32; 3]]) -> Vec<u8> {
+    let mut s = format!(
+        "ply\nformat ascii 1.0\ncomment rcvgrasp render: fused views, mesh frame, metres\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
+        points.len()
+    );
+    for p in points {
+        let _ = writeln!(s, "{} {} {}", p[0], p[1], p[2]);
+    }
+    s.into_bytes()
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let units = match a.units.as_str() {
+        "m" => Units::Metres,
+        "mm" => Units::Millimetres,
+        "auto" => Units::Auto,
+        other => bail!("unknown --units `{other}` (m, mm, auto)"),
+    };
+    let setup = setup(&a)?;
+    let mesh = load_mesh(&a.mesh, units)?;
+    let cams = setup.cameras(&mesh, a.views)?;
+    let index = MeshIndex::new(&mesh)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let mut files: Vec<(PathBuf, Vec<u8>)> = vec![(a.out.join("K.txt"), matrix_text(&setup.k()))];
+    let mut fused = Vec::new();
+    for (i, cam) in cams.iter().enumerate() {
+        // View i uses seed + i, as `render_fused` does.
+        let noise = NoiseModel {
+            seed: setup.noise.seed.wrapping_add(i as u64),
+            ..setup.noise
+        };
+        let depth = render_depth_noisy_indexed(&index, cam, &noise)?;
+        let hits = depth.iter().filter(|&&z| z > 0.0).count();
+        fused.extend(depth_to_world_cloud(&depth, cam)?.points);
+        eprintln!(
+            "view {i}: {hits} pixels see the mesh, camera at {:?}",
+            cam.centre()
+        );
+        files.push((
+            a.out.join(format!("depth_{i}.npy")),
+            npy_f32(&depth, cam.height, cam.width),
+        ));
+        files.push((
+            a.out.join(format!("extrinsic_{i}.txt")),
+            matrix_text(&cam.pose),
+        ));
+    }
+    if fused.is_empty() {
+        bail!(
+            "no view sees the mesh: is it in metres (try --units mm) and within {} m?",
+            a.distance
+        );
+    }
+    files.push((a.out.join("fused.ply"), points_ply(&fused)));
+    let refs: Vec<(&Path, Vec<u8>)> = files
+        .iter_mut()
+        .map(|(p, b)| (p.as_path(), std::mem::take(b)))
+        .collect();
+    write_all(&refs)?;
+    eprintln!(
+        "wrote {} views and {} fused points to {}",
+        cams.len(),
+        fused.len(),
+        a.out.display()
+    );
+    Ok(())
+}

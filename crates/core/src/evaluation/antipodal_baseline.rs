@@ -1,0 +1,76 @@
+//! The classic antipodal sampler as a complete detector, so it can be judged exactly like the
+//! learned pipeline: [`antipodal_candidates`] on the same cloud (its normals, no mesh), each pair
+//! turned into a gripper pose collision-free against the cloud ([`grasp_pose`], approach from the
+//! nearest viewpoint as in `detect`), best antipodal score first, up to `top_k` grasps.
+use crate::cloud::index::CloudIndex;
+use crate::cloud::PointCloud;
+use crate::detect::gripper::Gripper;
+use crate::detect::pipeline::Grasp;
+use crate::detect::pose::grasp_pose;
+use crate::geometry::{add, mean, norm, normalize, scale, sub, P3};
+use crate::objects::antipodal_candidates;
+use crate::{CoreError, Result};
+
+pub struct AntipodalGrasps {
+    /// `(i, j, cos of the worse cone angle)` into the cloud, best first.
+    pub candidates: Vec<(usize, usize, f32)>,
+    pub grasps: Vec<Grasp>,
+}
+
+/// Runs the baseline on `cloud` (normals required). `samples` seeds, cone half-angle atan(`mu`).
+pub fn antipodal_grasps(
+    cloud: &PointCloud,
+    gripper: &Gripper,
+    samples: usize,
+    mu: f32,
+    top_k: usize,
+    approach_steps: usize,
+    seed: u64,
+) -> Result<AntipodalGrasps> {
+    let normals = cloud
+        .normals
+        .as_ref()
+        .ok_or_else(|| CoreError::Input("the antipodal baseline needs cloud normals".into()))?;
+    let candidates = antipodal_candidates(
+        cloud,
+        None,
+        samples,
+        mu,
+        gripper.min_opening_m,
+        gripper.max_opening_m,
+        seed,
+    )?;
+    let pts = &cloud.points;
+    let index = CloudIndex::new(pts);
+    let centroid = mean(pts.iter().copied());
+    let mut grasps = Vec::new();
+    for &(i, j, score) in &candidates {
+        if grasps.len() >= top_k {
+            break;
+        }
+        let (c1, c2) = (pts[i], pts[j]);
+        let mid = scale(add(c1, c2), 0.5);
+        let preferred: P3 = match cloud
+            .viewpoints
+            .iter()
+            .min_by(|a, b| norm(sub(mid, **a)).total_cmp(&norm(sub(mid, **b))))
+        {
+            Some(v) => normalize(sub(mid, *v)),
+            None => normalize(sub(centroid, mid)),
+        };
+        let Some(p) = grasp_pose(pts, &index, c1, c2, preferred, gripper, approach_steps) else {
+            continue;
+        };
+        grasps.push(Grasp {
+            score,
+            position: p.position,
+            rotation: p.rotation,
+            quaternion: p.quaternion,
+            width: p.width,
+            approach: p.approach,
+            contacts: [c1, c2],
+            contact_normals: [normals[i], normals[j]],
+        });
+    }
+    Ok(AntipodalGrasps { candidates, grasps })
+}
