@@ -2,7 +2,7 @@
 use super::extract::{ExtractMode, PatchExtractor};
 use super::gripper::Gripper;
 use super::nms::{suppress, Candidate};
-use super::pose::grasp_pose;
+use super::pose::{grasp_pose, GraspPose};
 use super::sampling::{sample_centres, Sampling};
 use crate::cloud::index::CloudIndex;
 use crate::cloud::preprocess::{
@@ -29,6 +29,31 @@ pub struct Preprocess {
     pub crop: Option<(P3, P3)>,
     /// Remove the dominant plane (table) with this RANSAC inlier distance (m).
     pub remove_plane: Option<f32>,
+}
+
+impl Preprocess {
+    /// Crop, down-sample, remove outliers and the table, then estimate normals where the input
+    /// had none.
+    pub fn apply(&self, cloud: PointCloud, seed: u64) -> PointCloud {
+        let had_normals = cloud.normals.is_some();
+        let mut c = cloud;
+        if let Some((lo, hi)) = self.crop {
+            c = crop_box(&c, lo, hi);
+        }
+        if let Some(v) = self.voxel {
+            c = voxel_downsample(&c, v);
+        }
+        if let Some((k, r)) = self.outliers {
+            c = remove_statistical_outliers(&c, k, r);
+        }
+        if let Some(d) = self.remove_plane {
+            c = remove_plane_ransac(&c, d, 500, seed).0;
+        }
+        if !had_normals && !c.points.is_empty() {
+            estimate_normals(&mut c, self.normal_k);
+        }
+        c
+    }
 }
 
 impl Default for Preprocess {
@@ -91,6 +116,36 @@ pub struct Grasp {
     pub contact_normals: [P3; 2],
 }
 
+impl Grasp {
+    pub fn new(score: f32, p: GraspPose, contacts: [P3; 2], contact_normals: [P3; 2]) -> Self {
+        Self {
+            score,
+            position: p.position,
+            rotation: p.rotation,
+            quaternion: p.quaternion,
+            width: p.width,
+            approach: p.approach,
+            contacts,
+            contact_normals,
+        }
+    }
+}
+
+/// The approach to try first at grasp centre `mid`: along the ray from the nearest viewpoint;
+/// without one, towards the object's centroid when the cloud came with (outward) normals, else
+/// along +z (the camera convention: z forward).
+pub fn preferred_approach(cloud: &PointCloud, mid: P3, centroid: P3, had_normals: bool) -> P3 {
+    match cloud
+        .viewpoints
+        .iter()
+        .min_by(|a, b| norm(sub(mid, **a)).total_cmp(&norm(sub(mid, **b))))
+    {
+        Some(v) => normalize(sub(mid, *v)),
+        None if had_normals => normalize(sub(centroid, mid)),
+        None => [0.0, 0.0, 1.0],
+    }
+}
+
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct DetectStats {
     pub points_in: usize,
@@ -150,21 +205,8 @@ pub fn detect(
         points_in: cloud.points.len(),
         ..Default::default()
     };
-    let pre = &cfg.preprocess;
     let had_normals = cloud.normals.is_some();
-    let mut c = cloud;
-    if let Some((lo, hi)) = pre.crop {
-        c = crop_box(&c, lo, hi);
-    }
-    if let Some(v) = pre.voxel {
-        c = voxel_downsample(&c, v);
-    }
-    if let Some((k, r)) = pre.outliers {
-        c = remove_statistical_outliers(&c, k, r);
-    }
-    if let Some(d) = pre.remove_plane {
-        c = remove_plane_ransac(&c, d, 500, cfg.seed).0;
-    }
+    let c = cfg.preprocess.apply(cloud, cfg.seed);
     clock.lap("preprocess");
     if c.points.len() < 50 {
         return Err(CoreError::Input(format!(
@@ -172,10 +214,6 @@ pub fn detect(
             c.points.len()
         )));
     }
-    if !had_normals {
-        estimate_normals(&mut c, pre.normal_k);
-    }
-    clock.lap("normals");
     stats.points_used = c.points.len();
 
     let index = CloudIndex::new(&c.points);
@@ -239,18 +277,7 @@ pub fn detect(
             break;
         }
         let (c1, c2) = (centres[cand.i], centres[cand.j]);
-        let mid = scale(add(c1, c2), 0.5);
-        // Approach from the sensor: along the ray from the nearest viewpoint; without one, from
-        // the camera convention (+z forward) or, failing that, from outside the object's centroid.
-        let preferred = match c
-            .viewpoints
-            .iter()
-            .min_by(|a, b| norm(sub(mid, **a)).total_cmp(&norm(sub(mid, **b))))
-        {
-            Some(v) => normalize(sub(mid, *v)),
-            None if had_normals => normalize(sub(centroid, mid)),
-            None => [0.0, 0.0, 1.0],
-        };
+        let preferred = preferred_approach(&c, scale(add(c1, c2), 0.5), centroid, had_normals);
         if let Some(p) = grasp_pose(
             &c.points,
             &index,
@@ -263,16 +290,12 @@ pub fn detect(
             if p.width < gripper.min_opening_m || p.width > gripper.max_opening_m {
                 continue;
             }
-            grasps.push(Grasp {
-                score: cand.score,
-                position: p.position,
-                rotation: p.rotation,
-                quaternion: p.quaternion,
-                width: p.width,
-                approach: p.approach,
-                contacts: [c1, c2],
-                contact_normals: [normal_of(cand.i), normal_of(cand.j)],
-            });
+            grasps.push(Grasp::new(
+                cand.score,
+                p,
+                [c1, c2],
+                [normal_of(cand.i), normal_of(cand.j)],
+            ));
         }
     }
     stats.collision_free = grasps.len();

@@ -5,9 +5,9 @@
 use crate::cloud::index::CloudIndex;
 use crate::cloud::PointCloud;
 use crate::detect::gripper::Gripper;
-use crate::detect::pipeline::Grasp;
+use crate::detect::pipeline::{preferred_approach, Grasp};
 use crate::detect::pose::grasp_pose;
-use crate::geometry::{add, mean, norm, normalize, scale, sub, P3};
+use crate::geometry::{add, mean, scale};
 use crate::objects::antipodal_candidates;
 use crate::{CoreError, Result};
 
@@ -49,28 +49,11 @@ pub fn antipodal_grasps(
             break;
         }
         let (c1, c2) = (pts[i], pts[j]);
-        let mid = scale(add(c1, c2), 0.5);
-        let preferred: P3 = match cloud
-            .viewpoints
-            .iter()
-            .min_by(|a, b| norm(sub(mid, **a)).total_cmp(&norm(sub(mid, **b))))
-        {
-            Some(v) => normalize(sub(mid, *v)),
-            None => normalize(sub(centroid, mid)),
-        };
+        let preferred = preferred_approach(cloud, scale(add(c1, c2), 0.5), centroid, true);
         let Some(p) = grasp_pose(pts, &index, c1, c2, preferred, gripper, approach_steps) else {
             continue;
         };
-        grasps.push(Grasp {
-            score,
-            position: p.position,
-            rotation: p.rotation,
-            quaternion: p.quaternion,
-            width: p.width,
-            approach: p.approach,
-            contacts: [c1, c2],
-            contact_normals: [normals[i], normals[j]],
-        });
+        grasps.push(Grasp::new(score, p, [c1, c2], [normals[i], normals[j]]));
     }
     Ok(AntipodalGrasps { candidates, grasps })
 }

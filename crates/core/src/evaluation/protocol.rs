@@ -10,13 +10,10 @@ use super::precision::precision_at_k;
 use super::recording::RecordingScorer;
 use super::sensing::CloudKind;
 use super::true_normals::TrueNormals;
-use crate::cloud::preprocess::{
-    crop_box, estimate_normals, remove_plane_ransac, remove_statistical_outliers, voxel_downsample,
-};
 use crate::cloud::PointCloud;
 use crate::constraints::GraspConstraints;
 use crate::detect::gripper::Gripper;
-use crate::detect::pipeline::{detect, DetectConfig, Grasp, Preprocess};
+use crate::detect::pipeline::{detect, DetectConfig, Grasp};
 use crate::geometry::P3;
 use crate::mesh::TriMesh;
 use crate::objects::MeshIndex;
@@ -174,27 +171,6 @@ impl MethodResult {
     }
 }
 
-/// The preprocessing `detect` applies, for a method that does not go through `detect`.
-fn preprocess_like_detect(cloud: &PointCloud, pre: &Preprocess, seed: u64) -> PointCloud {
-    let mut c = cloud.clone();
-    if let Some((lo, hi)) = pre.crop {
-        c = crop_box(&c, lo, hi);
-    }
-    if let Some(v) = pre.voxel {
-        c = voxel_downsample(&c, v);
-    }
-    if let Some((k, r)) = pre.outliers {
-        c = remove_statistical_outliers(&c, k, r);
-    }
-    if let Some(d) = pre.remove_plane {
-        c = remove_plane_ransac(&c, d, 500, seed).0;
-    }
-    if cloud.normals.is_none() {
-        estimate_normals(&mut c, pre.normal_k);
-    }
-    c
-}
-
 /// Runs `method` on `cloud` (in the mesh frame) and checks its output against `truth`.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_method(
@@ -264,7 +240,7 @@ pub fn evaluate_method(
             r.detected = d.grasps;
         }
         Method::Antipodal => {
-            let c = preprocess_like_detect(cloud, &cfg.detect.preprocess, cfg.detect.seed);
+            let c = cfg.detect.preprocess.apply(cloud.clone(), cfg.detect.seed);
             let normals = c.normals.clone().unwrap_or_default();
             let a = antipodal_grasps(
                 &c,

@@ -74,6 +74,23 @@ impl Patch {
             n
         }
     }
+    /// Outward unit normal of a PCA plane through the central `window × window` grid points,
+    /// signed by the normal channel: the contact's normal, untouched by folds near the border.
+    pub fn central_normal(&self, spec: &PatchSpec, window: usize) -> P3 {
+        let g = spec.grid;
+        let lo = (g - window.min(g)) / 2;
+        let central: Vec<P3> = (lo..lo + window.min(g))
+            .flat_map(|r| (lo..lo + window.min(g)).map(move |c| r * g + c))
+            .map(|k| [self.points[k][0], self.points[k][1], self.points[k][2]])
+            .collect();
+        let n = pca(&central).1[2];
+        if dot(n, self.mean_normal()) < 0.0 {
+            scale(n, -1.0)
+        } else {
+            n
+        }
+    }
+
     /// Checks the size and that every value is finite.
     pub fn validate(&self, spec: &PatchSpec) -> Result<()> {
         if self.points.len() != spec.points() {

@@ -1,6 +1,6 @@
 //! The generator's contract: every sample is what its label says, measured two ways.
 use super::*;
-use crate::geometry::{angle_deg, dot, norm, pca, scale, sub, P3};
+use crate::geometry::{angle_deg, norm, sub, P3};
 use crate::patch::Patch;
 use crate::scorer::AnalyticScorer;
 
@@ -8,19 +8,7 @@ use crate::scorer::AnalyticScorer;
 /// normal from a PCA of the central 12 × 12 points (±3.5 mm, inside every positive's bending
 /// threshold τ ≥ 0.6), signed by the normal channel.
 fn remeasure(p: &Patch, spec: &PatchSpec) -> (P3, P3) {
-    let g = spec.grid;
-    let lo = g / 2 - 6;
-    let central: Vec<P3> = (lo..lo + 12)
-        .flat_map(|r| (lo..lo + 12).map(move |c| r * g + c))
-        .map(|k| [p.points[k][0], p.points[k][1], p.points[k][2]])
-        .collect();
-    let n = pca(&central).1[2];
-    let n = if dot(n, p.mean_normal()) < 0.0 {
-        scale(n, -1.0)
-    } else {
-        n
-    };
-    (p.centre(spec), n)
+    (p.centre(spec), p.central_normal(spec, 12))
 }
 
 const NORMAL_TOL_DEG: f32 = 8.5;
