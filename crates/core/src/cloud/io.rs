@@ -610,11 +610,47 @@ fn looks_like_binary_stl(bytes: &[u8]) -> bool {
 // ---------------------------------------------------------------------------------------------
 // NPY
 
+/// npyz allocates the header length a file declares before reading it, so a corrupt length
+/// (found by fuzzing: 4 GB) must be refused first. Layout: magic (6), version (2), then the header
+/// length as u16 (version 1) or u32 (versions 2 and 3).
+pub(crate) fn check_npy_header_length(path: &Path, bytes: &[u8]) -> Result<()> {
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err(ferr(
+            path,
+            "bad .npy header: not a .npy file (bad magic bytes)",
+        ));
+    }
+    let (len, start) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        2 | 3 if bytes.len() >= 12 => (
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+            12,
+        ),
+        v => {
+            return Err(ferr(
+                path,
+                format!("unsupported or truncated .npy version {v}"),
+            ))
+        }
+    };
+    if len > bytes.len() - start {
+        return Err(ferr(
+            path,
+            format!(
+                "truncated .npy: header says {len} bytes, file has {}",
+                bytes.len() - start
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// A float `.npy` array read in C order: `(shape, values as f32)`.
 fn read_npy_f32(path: &Path) -> Result<(Vec<usize>, Vec<f32>)> {
     use npyz::{NpyFile, Order};
 
     let bytes = read_bytes(path)?;
+    check_npy_header_length(path, &bytes)?;
     let npy = NpyFile::new(&bytes[..]).map_err(|e| ferr(path, format!("bad .npy header: {e}")))?;
     let shape: Vec<usize> = npy
         .shape()
@@ -1218,6 +1254,22 @@ pub(crate) mod tests {
     use npyz::WriterBuilder;
     use std::io::Write;
     use std::path::PathBuf;
+
+    #[test]
+    fn a_corrupt_npy_header_length_is_refused_without_allocating_it() {
+        // Found by fuzzing: a version-2 header claiming 4 GB made npyz allocate it.
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("huge-header.npy");
+        let mut b = b"\x93NUMPY\x02\x00".to_vec();
+        b.extend(0xffff_ff7bu32.to_le_bytes());
+        b.extend(b"{'descr': '<f4'}");
+        std::fs::write(&p, b).unwrap();
+        let e = load_npy_points(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("huge-header.npy") && e.contains("truncated"),
+            "{e}"
+        );
+    }
 
     /// The path of a data file shared with the project.
     pub(crate) fn data(rel: &str) -> PathBuf {

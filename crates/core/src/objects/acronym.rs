@@ -74,10 +74,11 @@ fn validate_transform(t: &[[f32; 4]; 4]) -> Result<()> {
     }
 }
 
-fn open_npy(path: &Path) -> Result<npyz::NpyFile<std::io::BufReader<std::fs::File>>> {
-    let f = std::fs::File::open(path).map_err(|e| CoreError::file(path, e))?;
+fn open_npy(path: &Path) -> Result<npyz::NpyFile<std::io::Cursor<Vec<u8>>>> {
+    let bytes = std::fs::read(path).map_err(|e| CoreError::file(path, e))?;
+    crate::cloud::io::check_npy_header_length(path, &bytes)?;
     let npy =
-        npyz::NpyFile::new(std::io::BufReader::new(f)).map_err(|e| CoreError::file(path, e))?;
+        npyz::NpyFile::new(std::io::Cursor::new(bytes)).map_err(|e| CoreError::file(path, e))?;
     if npy.order() != npyz::Order::C {
         return Err(CoreError::file(
             path,
