@@ -610,8 +610,8 @@ fn looks_like_binary_stl(bytes: &[u8]) -> bool {
 // ---------------------------------------------------------------------------------------------
 // NPY
 
-/// npyz allocates the header length a file declares before reading it, so a corrupt length
-/// (found by fuzzing: 4 GB) must be refused first. Layout: magic (6), version (2), then the header
+/// Checks an `.npy` header before npyz parses it: npyz allocates the header length a file
+/// declares (found by fuzzing: 4 GB), and its header parser is exponential in bracket nesting. Layout: magic (6), version (2), then the header
 /// length as u16 (version 1) or u32 (versions 2 and 3).
 pub(crate) fn check_npy_header_length(path: &Path, bytes: &[u8]) -> Result<()> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
