@@ -611,8 +611,8 @@ fn looks_like_binary_stl(bytes: &[u8]) -> bool {
 // NPY
 
 /// Checks an `.npy` header before npyz parses it: npyz allocates the header length a file
-/// declares (found by fuzzing: 4 GB), and its header parser is exponential in bracket nesting. Layout: magic (6), version (2), then the header
-/// length as u16 (version 1) or u32 (versions 2 and 3).
+/// declares (found by fuzzing: 4 GB), and its header parser is exponential in bracket nesting.
+/// Layout: magic (6), version (2), then the header length as u16 (version 1) or u32 (2 and 3).
 pub(crate) fn check_npy_header_length(path: &Path, bytes: &[u8]) -> Result<()> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return Err(ferr(
@@ -641,6 +641,19 @@ pub(crate) fn check_npy_header_length(path: &Path, bytes: &[u8]) -> Result<()> {
                 bytes.len() - start
             ),
         ));
+    }
+    // A real header is a dict holding a shape tuple (nesting depth 2). npyz's Python-literal
+    // parser backtracks exponentially on deep nesting (fuzzing: 110 brackets took > 15 s).
+    let mut depth = 0usize;
+    for &c in &bytes[start..start + len] {
+        match c {
+            b'[' | b'(' | b'{' => depth += 1,
+            b']' | b')' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        if depth > 4 {
+            return Err(ferr(path, "bad .npy header: nested too deeply"));
+        }
     }
     Ok(())
 }
@@ -1269,6 +1282,13 @@ pub(crate) mod tests {
             e.contains("huge-header.npy") && e.contains("truncated"),
             "{e}"
         );
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        let h = format!("{{'descr': '<f4', 'shape': {}", "[".repeat(40));
+        b.extend((h.len() as u16).to_le_bytes());
+        b.extend(h.as_bytes());
+        std::fs::write(&p, b).unwrap();
+        let e = load_npy_points(&p).unwrap_err().to_string();
+        assert!(e.contains("nested"), "{e}");
     }
 
     /// The path of a data file shared with the project.
