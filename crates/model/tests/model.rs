@@ -170,3 +170,117 @@ fn non_finite_points_are_an_error_not_a_score() {
     let e = scorer.score_pairs(&[s.pair]).unwrap_err().to_string();
     assert!(e.contains("non-finite"), "{e}");
 }
+
+fn twenty_patches(seed: u64) -> Vec<rcvgrasp_core::Patch> {
+    Generator::new(SynthConfig::default(), seed)
+        .unwrap()
+        .samples(0, 10)
+        .iter()
+        .flat_map(|s| [s.pair.a.clone(), s.pair.b.clone()])
+        .collect()
+}
+
+#[test]
+fn fast_net_equals_the_burn_path() {
+    use rcvgrasp_model::batch::{pair_tensor, PatchBatch};
+    use rcvgrasp_model::inference::FastNet;
+    use rcvgrasp_model::preprocess::Prepared;
+    let cfg = NetConfig::default();
+    let device = Device::flex();
+    let net = Net::new(&cfg, &device);
+    let fast = FastNet::from_net(&net, &cfg);
+    let scorer = LearnedScorer::from_net(
+        net.clone(),
+        cfg.clone(),
+        PatchSpec::default(),
+        device.clone(),
+    );
+    let prepared = scorer.prepare(&twenty_patches(7)).unwrap();
+    let n = prepared.len();
+    let pairs: Vec<(usize, usize)> = (0..n)
+        .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+        .collect();
+    let worst = |a: &[f32], b: &[f32]| {
+        assert_eq!(a.len(), b.len());
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0f32, f32::max)
+    };
+    // Features.
+    let refs: Vec<&Prepared> = prepared.iter().collect();
+    let f_burn = net.encode(&PatchBatch::new(&refs, &cfg, &device), &cfg);
+    let f_fast = fast.encode(&prepared);
+    let fb = f_burn.clone().into_data().try_to_vec::<f32>().unwrap();
+    let d = worst(&f_fast, &fb);
+    assert!(d < 1e-4, "features differ by {d}");
+    // Logits of every ordered pair, split head.
+    let terms = net.head_terms(f_burn, &cfg);
+    let idx = |sel: fn(&(usize, usize)) -> usize| {
+        let v: Vec<i64> = pairs.iter().map(|p| sel(p) as i64).collect();
+        burn::tensor::Tensor::<1, burn::tensor::Int>::from_data(
+            burn::tensor::TensorData::new(v, [pairs.len()]),
+            &device,
+        )
+    };
+    let g: Vec<(&Prepared, &Prepared)> = pairs
+        .iter()
+        .map(|&(i, j)| (&prepared[i], &prepared[j]))
+        .collect();
+    let l_burn = net
+        .head_from_terms(
+            &terms,
+            idx(|p| p.0),
+            idx(|p| p.1),
+            pair_tensor(&g, &device),
+            &cfg,
+        )
+        .into_data()
+        .try_to_vec::<f32>()
+        .unwrap();
+    let l_fast = fast.score_logits(&prepared, &pairs);
+    let d = worst(&l_fast, &l_burn);
+    eprintln!("FastNet vs burn: logits differ by at most {d:e}");
+    assert!(d < 1e-4, "logits differ by {d}");
+    // The per-pair (unsplit head) path gives the same logits too.
+    let d = worst(&fast.per_pair_logits(&prepared, &pairs), &l_burn);
+    assert!(d < 1e-4, "per-pair logits differ by {d}");
+    // And the scorer's probabilities on both backends.
+    let (p_fast, _) = scorer.score_prepared(&prepared, &pairs);
+    let (p_burn, _) = scorer.score_prepared_burn(&prepared, &pairs);
+    let d = worst(&p_fast, &p_burn);
+    assert!(d < 1e-5, "probabilities differ by {d}");
+    let sub: Vec<(usize, usize)> = pairs.iter().copied().step_by(7).collect();
+    let d = worst(
+        &scorer.score_per_pair(&prepared, &sub),
+        &scorer.score_per_pair_burn(&prepared, &sub),
+    );
+    assert!(d < 1e-5, "per-pair probabilities differ by {d}");
+}
+
+#[test]
+fn fast_prepare_is_bit_identical_to_the_reference() {
+    let spec = PatchSpec::default();
+    let cfg = NetConfig::default();
+    let p = Preset::ReferenceTest;
+    let mut patches: Vec<_> = Generator::new(p.config(), p.seed())
+        .unwrap()
+        .samples(0, 150)
+        .iter()
+        .flat_map(|s| [s.pair.a.clone(), s.pair.b.clone()])
+        .collect();
+    patches.extend(twenty_patches(11));
+    // A perfectly regular flat grid: many exactly tied distances (exercises the fallback).
+    let mut flat = patches[0].clone();
+    let g = spec.grid;
+    for (k, pt) in flat.points.iter_mut().enumerate() {
+        let (r, c) = ((k / g) as f32, (k % g) as f32);
+        *pt = [c * 0.001, r * 0.001, 0.0, 0.0, 0.0, 1.0];
+    }
+    patches.push(flat);
+    for (k, patch) in patches.iter().enumerate() {
+        let a = rcvgrasp_model::inference::prepare(patch, &spec, &cfg);
+        let b = rcvgrasp_model::preprocess::prepare(patch, &spec, &cfg);
+        assert!(a == b, "patch {k}: fast prepare differs from the reference");
+    }
+}

@@ -1,0 +1,674 @@
+//! Plain-Rust inference copy of a trained [`Net`] (no autodiff, no tensor library).
+//!
+//! burn's per-op overhead dominates the encoder at these sizes (≈1.1 GMAC for 200 patches), so
+//! [`FastNet`] holds every `Linear` as row-major `[d_in, d_out]` f32 weights plus bias and runs
+//! each layer as one `matrixmultiply::sgemm` (`rows × d_in` times `d_in × d_out`, bias folded into
+//! the output, then ReLU). Patches are encoded in chunks in parallel with rayon; pairs are scored
+//! in chunks with the split first head layer (`A = F·W_a`, `B = F·W_b` once, then per pair
+//! `relu(A[i] + B[j] + g·W_g + b)`), again one sgemm per layer per chunk.
+//!
+//! The arithmetic is the same as burn's; only the order of float summation differs, so logits
+//! agree to ~1e-6 (tested to 1e-4 in `tests/model.rs`).
+//!
+//! [`prepare`] is an exact, faster copy of [`crate::preprocess::prepare`]: same FPS, same kNN sets
+//! in the same order (distance, then index), with a vectorised FPS and a sampled threshold that
+//! leaves a few dozen kNN candidates to sort instead of a selection over all points; where the
+//! k-th and (k+1)-th distances tie (it happens: ~1 query in 1 500 on the reference set) it falls
+//! back to [`crate::preprocess::nearest`], so the result is bit-identical in every case.
+use crate::network::{Net, NetConfig};
+use crate::preprocess::{nearest, pair_features, pose, Prepared, PAIR_FEATURES, SA1_IN};
+use burn::module::{Module, ModuleVisitor, Param};
+use burn::tensor::Tensor;
+use rayon::prelude::*;
+use rcvgrasp_core::geometry::{any_perpendicular, cross, dot, scale, sub, P3};
+use rcvgrasp_core::{Patch, PatchSpec};
+use std::collections::HashMap;
+
+/// Patches per encoder work item and pairs per head work item.
+const PATCH_CHUNK: usize = 8;
+const PAIR_CHUNK: usize = 512;
+
+/// One `Linear`: `y = x·W + b`, `W` row-major `[d_in, d_out]`.
+#[derive(Clone, Debug)]
+struct Dense {
+    d_in: usize,
+    d_out: usize,
+    w: Vec<f32>,
+    b: Vec<f32>,
+}
+
+impl Dense {
+    /// `out = x·W + b` (then ReLU if `relu`) for `rows` rows of `x` (`[rows, d_in]`, row-major).
+    fn forward_into(&self, x: &[f32], rows: usize, out: &mut Vec<f32>, relu: bool) {
+        assert_eq!(x.len(), rows * self.d_in);
+        out.clear();
+        out.reserve(rows * self.d_out);
+        for _ in 0..rows {
+            out.extend_from_slice(&self.b);
+        }
+        gemm_acc(x, rows, self.d_in, &self.w, self.d_out, out);
+        if relu {
+            relu_inplace(out);
+        }
+    }
+}
+
+/// `c += a·b` with `a` `[m, k]`, `b` `[k, n]`, `c` `[m, n]`, all row-major and contiguous.
+fn gemm_acc(a: &[f32], m: usize, k: usize, b: &[f32], n: usize, c: &mut [f32]) {
+    assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n);
+    if m == 0 || n == 0 {
+        return;
+    }
+    // SAFETY: the asserts above keep every access in bounds for these strides.
+    unsafe {
+        matrixmultiply::sgemm(
+            m,
+            k,
+            n,
+            1.0,
+            a.as_ptr(),
+            k as isize,
+            1,
+            b.as_ptr(),
+            n as isize,
+            1,
+            1.0,
+            c.as_mut_ptr(),
+            n as isize,
+            1,
+        );
+    }
+}
+
+fn relu_inplace(v: &mut [f32]) {
+    for x in v {
+        *x = x.max(0.0);
+    }
+}
+
+/// Row-wise max over groups of `g` consecutive rows of width `w`: `[n·g, w]` → `[n, w]`.
+fn max_pool_into(x: &[f32], g: usize, w: usize, out: &mut Vec<f32>) {
+    out.clear();
+    for group in x.chunks_exact(g * w) {
+        let start = out.len();
+        out.extend_from_slice(&group[..w]);
+        let acc = &mut out[start..];
+        for row in group[w..].chunks_exact(w) {
+            for (a, &v) in acc.iter_mut().zip(row) {
+                *a = a.max(v);
+            }
+        }
+    }
+}
+
+/// Runs `layers` (each followed by ReLU) on `x`; the result ends in `bufs[returned index]`.
+fn mlp_forward(layers: &[Dense], x: &[f32], rows: usize, bufs: &mut [Vec<f32>; 2]) -> usize {
+    let [b0, b1] = bufs;
+    layers[0].forward_into(x, rows, b0, true);
+    let mut cur = 0;
+    for l in &layers[1..] {
+        if cur == 0 {
+            l.forward_into(b0, rows, b1, true);
+        } else {
+            l.forward_into(b1, rows, b0, true);
+        }
+        cur = 1 - cur;
+    }
+    cur
+}
+
+/// Collects every float parameter of a module by its dotted path.
+#[derive(Default)]
+struct Collect {
+    path: Vec<String>,
+    params: HashMap<String, (Vec<usize>, Vec<f32>)>,
+}
+
+impl ModuleVisitor for Collect {
+    fn enter_module(&mut self, name: &str, _container_type: &str) {
+        self.path.push(name.to_string());
+    }
+    fn exit_module(&mut self, _name: &str, _container_type: &str) {
+        self.path.pop();
+    }
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        let t = param.val();
+        let dims = t.dims().to_vec();
+        let v = t.into_data().try_to_vec::<f32>().expect("f32 parameter");
+        self.params.insert(self.path.join("."), (dims, v));
+    }
+}
+
+impl Collect {
+    fn dense(&mut self, prefix: &str, d_in: usize, d_out: usize) -> Dense {
+        let (dims, w) = self
+            .params
+            .remove(&format!("{prefix}.weight"))
+            .unwrap_or_else(|| panic!("network has no parameter {prefix}.weight"));
+        assert_eq!(dims, vec![d_in, d_out], "{prefix}.weight shape");
+        let b = match self.params.remove(&format!("{prefix}.bias")) {
+            Some((dims, b)) => {
+                assert_eq!(dims, vec![d_out], "{prefix}.bias shape");
+                b
+            }
+            None => vec![0.0; d_out],
+        };
+        Dense { d_in, d_out, w, b }
+    }
+    fn mlp(&mut self, prefix: &str, input: usize, widths: &[usize]) -> Vec<Dense> {
+        let mut d = input;
+        widths
+            .iter()
+            .enumerate()
+            .map(|(i, &w)| {
+                let l = self.dense(&format!("{prefix}.layers.{i}"), d, w);
+                d = w;
+                l
+            })
+            .collect()
+    }
+}
+
+/// Inference-only copy of a [`Net`]: see the module docs.
+#[derive(Clone, Debug)]
+pub struct FastNet {
+    cfg: NetConfig,
+    sa1: Vec<Dense>,
+    sa2: Vec<Dense>,
+    global: Vec<Dense>,
+    /// First head layer split by input rows: `W_a` `[F, H]`, `W_b` `[F, H]`, `W_g` `[6, H]`.
+    wa: Dense,
+    wb: Dense,
+    wg: Dense,
+    /// The unsplit first layer, for the per-pair path.
+    first: Dense,
+    rest: Vec<Dense>,
+    /// Output layer: `[H_last]` weights and the scalar bias.
+    out_w: Vec<f32>,
+    out_b: f32,
+}
+
+/// Per-patch terms of the head's first layer, `[n, H]` each, row-major.
+pub struct HeadTerms {
+    pub n: usize,
+    pub h: usize,
+    pub a: Vec<f32>,
+    pub b: Vec<f32>,
+}
+
+impl FastNet {
+    /// Copies the weights out of `net` (any backend state; only values are read).
+    pub fn from_net(net: &Net, cfg: &NetConfig) -> Self {
+        let mut c = Collect::default();
+        net.visit(&mut c);
+        let f = cfg.feature_dim();
+        let c1 = *cfg.sa1.last().unwrap();
+        let c2 = *cfg.sa2.last().unwrap();
+        let sa1 = c.mlp("encoder.sa1", SA1_IN, &cfg.sa1);
+        let sa2 = c.mlp("encoder.sa2", c1 + 3, &cfg.sa2);
+        let global = c.mlp("encoder.global", c2 + 3, &cfg.global);
+        let h0 = cfg.head[0];
+        let first = c.dense("head.first", 2 * f + PAIR_FEATURES, h0);
+        let rows = |r: std::ops::Range<usize>, bias: Vec<f32>| Dense {
+            d_in: r.len(),
+            d_out: h0,
+            w: first.w[r.start * h0..r.end * h0].to_vec(),
+            b: bias,
+        };
+        let wa = rows(0..f, vec![0.0; h0]);
+        let wb = rows(f..2 * f, vec![0.0; h0]);
+        let wg = rows(2 * f..2 * f + PAIR_FEATURES, first.b.clone());
+        let rest = c.mlp("head.rest", h0, &cfg.head[1..]);
+        let last = *cfg.head.last().unwrap();
+        let out = c.dense("head.out", last, 1);
+        Self {
+            cfg: cfg.clone(),
+            sa1,
+            sa2,
+            global,
+            wa,
+            wb,
+            wg,
+            first,
+            rest,
+            out_w: out.w,
+            out_b: out.b[0],
+        }
+    }
+
+    pub fn config(&self) -> &NetConfig {
+        &self.cfg
+    }
+
+    pub fn feature_dim(&self) -> usize {
+        self.cfg.feature_dim()
+    }
+
+    /// φ of a chunk of patches, written into `out` (`[chunk.len(), F]`).
+    fn encode_chunk(&self, chunk: &[&Prepared], out: &mut [f32]) {
+        let cfg = &self.cfg;
+        let (s1, k1, s2, k2) = (cfg.s1, cfg.k1, cfg.s2, cfg.k2);
+        let c1 = *cfg.sa1.last().unwrap();
+        let c2 = *cfg.sa2.last().unwrap();
+        let cf = cfg.feature_dim();
+        let p = chunk.len();
+        let mut bufs = [Vec::new(), Vec::new()];
+        // SA1, per patch (keeps the 1 536-row activations in cache), pooled over K1.
+        let mut h1 = Vec::with_capacity(p * s1 * c1);
+        let mut pooled = Vec::new();
+        for it in chunk {
+            assert_eq!(
+                it.sa1.len(),
+                s1 * k1 * SA1_IN,
+                "prepared patch does not fit the config"
+            );
+            let r = mlp_forward(&self.sa1, &it.sa1, s1 * k1, &mut bufs);
+            max_pool_into(&bufs[r], k1, c1, &mut pooled);
+            h1.extend_from_slice(&pooled);
+        }
+        // SA2: gather [h1[idx], rel] rows for the whole chunk.
+        let w2 = c1 + 3;
+        let mut g = Vec::with_capacity(p * s2 * k2 * w2);
+        for (pi, it) in chunk.iter().enumerate() {
+            let base = &h1[pi * s1 * c1..(pi + 1) * s1 * c1];
+            for (&j, rel) in it.sa2_idx.iter().zip(it.sa2_rel.chunks_exact(3)) {
+                let j = j as usize;
+                g.extend_from_slice(&base[j * c1..(j + 1) * c1]);
+                g.extend_from_slice(rel);
+            }
+        }
+        let r = mlp_forward(&self.sa2, &g, p * s2 * k2, &mut bufs);
+        max_pool_into(&bufs[r], k2, c2, &mut pooled);
+        // Global: [h2, glob] rows, then max over the S2 centres.
+        let w3 = c2 + 3;
+        let mut g3 = Vec::with_capacity(p * s2 * w3);
+        for (pi, it) in chunk.iter().enumerate() {
+            for (si, xyz) in it.glob.chunks_exact(3).enumerate() {
+                let row = (pi * s2 + si) * c2;
+                g3.extend_from_slice(&pooled[row..row + c2]);
+                g3.extend_from_slice(xyz);
+            }
+        }
+        let r = mlp_forward(&self.global, &g3, p * s2, &mut bufs);
+        let mut f = Vec::new();
+        max_pool_into(&bufs[r], s2, cf, &mut f);
+        out.copy_from_slice(&f);
+    }
+
+    /// φ for every prepared patch: `[n, F]` row-major.
+    pub fn encode(&self, prepared: &[Prepared]) -> Vec<f32> {
+        let cf = self.feature_dim();
+        let mut out = vec![0.0f32; prepared.len() * cf];
+        out.par_chunks_mut(PATCH_CHUNK * cf)
+            .zip(prepared.par_chunks(PATCH_CHUNK))
+            .for_each(|(o, c)| {
+                let refs: Vec<&Prepared> = c.iter().collect();
+                self.encode_chunk(&refs, o)
+            });
+        out
+    }
+
+    /// `(F·W_a, F·W_b)` for features `f` (`[n, F]`).
+    pub fn head_terms(&self, f: &[f32]) -> HeadTerms {
+        let fd = self.feature_dim();
+        let n = f.len() / fd;
+        let h = self.wa.d_out;
+        let mut a = vec![0.0; n * h];
+        let mut b = vec![0.0; n * h];
+        rayon::join(
+            || gemm_acc(f, n, fd, &self.wa.w, h, &mut a),
+            || gemm_acc(f, n, fd, &self.wb.w, h, &mut b),
+        );
+        HeadTerms { n, h, a, b }
+    }
+
+    /// The layers after the first head layer, on `x` (`[rows, H0]`, already ReLU'd): logits.
+    fn finish(&self, x: &[f32], rows: usize, logits: &mut [f32], bufs: &mut [Vec<f32>; 2]) {
+        let last: &[f32] = if self.rest.is_empty() {
+            x
+        } else {
+            let r = mlp_forward(&self.rest, x, rows, bufs);
+            &bufs[r]
+        };
+        let w = self.out_w.len();
+        for (l, row) in logits.iter_mut().zip(last.chunks_exact(w)) {
+            let mut s = 0.0f32;
+            for (a, b) in row.iter().zip(&self.out_w) {
+                s += a * b;
+            }
+            *l = s + self.out_b;
+        }
+    }
+
+    /// Logits (thesis convention: sigmoid = P(not graspable)) of pairs `(i, j)` of the patches in
+    /// `prepared`, from their head terms. Equivalent to [`Net::head_from_terms`].
+    pub fn head_from_terms(
+        &self,
+        terms: &HeadTerms,
+        prepared: &[Prepared],
+        pairs: &[(usize, usize)],
+    ) -> Vec<f32> {
+        let h = terms.h;
+        let mut out = vec![0.0f32; pairs.len()];
+        out.par_chunks_mut(PAIR_CHUNK)
+            .zip(pairs.par_chunks(PAIR_CHUNK))
+            .for_each_init(
+                || (Vec::new(), Vec::new(), [Vec::new(), Vec::new()]),
+                |(x, g, bufs), (o, chunk)| {
+                    let m = chunk.len();
+                    x.clear();
+                    g.clear();
+                    for &(i, j) in chunk {
+                        let (ra, rb) = (&terms.a[i * h..(i + 1) * h], &terms.b[j * h..(j + 1) * h]);
+                        x.extend(
+                            ra.iter()
+                                .zip(rb)
+                                .zip(&self.wg.b)
+                                .map(|((a, b), c)| a + b + c),
+                        );
+                        g.extend_from_slice(&pair_features(&prepared[i], &prepared[j]));
+                    }
+                    gemm_acc(g, m, PAIR_FEATURES, &self.wg.w, h, x);
+                    relu_inplace(x);
+                    self.finish(x, m, o, bufs);
+                },
+            );
+        out
+    }
+
+    /// Logits of all `pairs` with the encode-once path: encoder once per patch, split head.
+    pub fn score_logits(&self, prepared: &[Prepared], pairs: &[(usize, usize)]) -> Vec<f32> {
+        let f = self.encode(prepared);
+        let t = self.head_terms(&f);
+        self.head_from_terms(&t, prepared, pairs)
+    }
+
+    /// The thesis-faithful path: both patches of every pair are encoded again (2 encoder passes
+    /// per pair) and the full first head layer acts on the concatenation `[f1, f2, g]`.
+    pub fn per_pair_logits(&self, prepared: &[Prepared], pairs: &[(usize, usize)]) -> Vec<f32> {
+        let fd = self.feature_dim();
+        let chunk_pairs = PATCH_CHUNK / 2;
+        let mut out = vec![0.0f32; pairs.len()];
+        out.par_chunks_mut(chunk_pairs)
+            .zip(pairs.par_chunks(chunk_pairs))
+            .for_each(|(o, chunk)| {
+                let n = chunk.len();
+                let items: Vec<&Prepared> = chunk
+                    .iter()
+                    .map(|p| &prepared[p.0])
+                    .chain(chunk.iter().map(|p| &prepared[p.1]))
+                    .collect();
+                let mut f = vec![0.0f32; 2 * n * fd];
+                for (oc, c) in f
+                    .chunks_mut(PATCH_CHUNK * fd)
+                    .zip(items.chunks(PATCH_CHUNK))
+                {
+                    self.encode_chunk(c, oc);
+                }
+                // x = relu([f1, f2, g]·W + b), one row per pair.
+                let width = 2 * fd + PAIR_FEATURES;
+                let mut cat = Vec::with_capacity(n * width);
+                for (k, &(i, j)) in chunk.iter().enumerate() {
+                    cat.extend_from_slice(&f[k * fd..(k + 1) * fd]);
+                    cat.extend_from_slice(&f[(n + k) * fd..(n + k + 1) * fd]);
+                    cat.extend_from_slice(&pair_features(&prepared[i], &prepared[j]));
+                }
+                let mut x = Vec::new();
+                self.first.forward_into(&cat, n, &mut x, true);
+                self.finish(&x, n, o, &mut [Vec::new(), Vec::new()]);
+            });
+        out
+    }
+}
+
+/// Grasp probability from a thesis-convention logit: `sigmoid(−logit)`.
+pub fn grasp_probability(logit: f32) -> f32 {
+    1.0 / (1.0 + logit.exp())
+}
+
+/// Farthest-point sampling from point 0 — same picks as [`crate::preprocess::farthest_points`]
+/// (same distances, first maximum wins), on coordinate columns with 8 independent argmax lanes so
+/// the inner loop vectorises.
+fn farthest_points_into(
+    xs: &[f32],
+    ys: &[f32],
+    zs: &[f32],
+    m: usize,
+    dist: &mut Vec<f32>,
+    out: &mut Vec<usize>,
+) {
+    const L: usize = 8;
+    let n = xs.len();
+    assert!(ys.len() == n && zs.len() == n);
+    dist.clear();
+    dist.resize(n, f32::INFINITY);
+    out.clear();
+    let full = n / L * L;
+    let mut cur = 0;
+    for _ in 0..m {
+        out.push(cur);
+        let (cx, cy, cz) = (xs[cur], ys[cur], zs[cur]);
+        // Lane l sees indices ≡ l (mod 8) in increasing order and keeps its first maximum.
+        let mut bv = [-1.0f32; L];
+        let mut bi = [0u32; L];
+        let lanes = dist[..full]
+            .chunks_exact_mut(L)
+            .zip(xs[..full].chunks_exact(L))
+            .zip(ys[..full].chunks_exact(L))
+            .zip(zs[..full].chunks_exact(L));
+        for (c, (((d, x), y), z)) in lanes.enumerate() {
+            let d: &mut [f32; L] = d.try_into().unwrap();
+            let x: &[f32; L] = x.try_into().unwrap();
+            let y: &[f32; L] = y.try_into().unwrap();
+            let z: &[f32; L] = z.try_into().unwrap();
+            let base = (c * L) as u32;
+            for l in 0..L {
+                let (dx, dy, dz) = (x[l] - cx, y[l] - cy, z[l] - cz);
+                let nd = d[l].min(dx * dx + dy * dy + dz * dz);
+                d[l] = nd;
+                let take = nd > bv[l];
+                bv[l] = if take { nd } else { bv[l] };
+                bi[l] = if take { base + l as u32 } else { bi[l] };
+            }
+        }
+        for i in full..n {
+            let l = i - full;
+            let (dx, dy, dz) = (xs[i] - cx, ys[i] - cy, zs[i] - cz);
+            let nd = dist[i].min(dx * dx + dy * dy + dz * dz);
+            dist[i] = nd;
+            if nd > bv[l] {
+                bv[l] = nd;
+                bi[l] = i as u32;
+            }
+        }
+        // The overall first maximum: largest value, smallest index among equals.
+        let mut best = (0u32, -1.0f32);
+        for l in 0..L {
+            if bv[l] > best.1 || (bv[l] == best.1 && bi[l] < best.0) {
+                best = (bi[l], bv[l]);
+            }
+        }
+        cur = best.0 as usize;
+    }
+}
+
+/// The `k` nearest of `pts` (also given as columns `xs, ys, zs`) to `q`, ordered by distance then
+/// index — the same list as [`crate::preprocess::nearest`]. A threshold taken from every 8th
+/// distance keeps only the few dozen candidates at or below it; they hold the k + 1 nearest,
+/// which are then sorted. Where the k-th and (k+1)-th distances tie, which tied point `nearest`'s
+/// selection keeps is what counts, so it defers to `nearest` itself (as it does for small sets
+/// and an unlucky threshold). Needs finite coordinates (see [`prepare_with`]).
+fn nearest_exact(
+    pts: &[P3],
+    cols: (&[f32], &[f32], &[f32]),
+    q: &P3,
+    k: usize,
+    s: &mut KnnScratch,
+    out: &mut Vec<u32>,
+) {
+    // Coprime with the grid side, so the sample is a 2-D lattice of the grid, not a few columns.
+    const STRIDE: usize = 7;
+    out.clear();
+    let n = pts.len();
+    let samples = n / STRIDE;
+    // Rank in the sample whose value should have about 3(k + 1) points at or below it.
+    let rank = (3 * (k + 1)).div_ceil(STRIDE).saturating_sub(1);
+    let (xs, ys, zs) = cols;
+    if k == 0 || n < 4 * (k + 1) || samples <= rank || xs.len() != n {
+        out.extend(nearest(pts, q, k, &mut s.sel));
+        return;
+    }
+    // Same expression as `preprocess::d2`, so the same bits.
+    let (qx, qy, qz) = (q[0], q[1], q[2]);
+    s.dist.clear();
+    s.dist
+        .extend(xs.iter().zip(ys).zip(zs).map(|((&x, &y), &z)| {
+            let (dx, dy, dz) = (x - qx, y - qy, z - qz);
+            dx * dx + dy * dy + dz * dz
+        }));
+    s.sample.clear();
+    s.sample.extend(s.dist.iter().step_by(STRIDE).copied());
+    let t = *s
+        .sample
+        .select_nth_unstable_by(rank, |a, b| a.total_cmp(b))
+        .1;
+    // Branch-free compaction of the points at or below t. The coordinates are finite (checked
+    // by the caller), so squared distances are ≥ +0.0 or +inf, never NaN, and `<=` agrees with
+    // `total_cmp`.
+    s.cand.clear();
+    s.cand.resize(n, (0.0, 0));
+    let mut m = 0;
+    for (i, &d) in s.dist.iter().enumerate() {
+        s.cand[m] = (d, i as u32);
+        m += (d <= t) as usize;
+    }
+    s.cand.truncate(m);
+    // Every point at or below t is a candidate; with ≥ k + 1 of them, the k + 1 nearest are too.
+    if s.cand.len() <= k {
+        out.extend(nearest(pts, q, k, &mut s.sel));
+        return;
+    }
+    let order = |a: &(f32, u32), b: &(f32, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+    s.cand.select_nth_unstable_by(k, order);
+    s.cand[..=k].sort_unstable_by(order);
+    if s.cand[k - 1].0 == s.cand[k].0 {
+        out.extend(nearest(pts, q, k, &mut s.sel));
+    } else {
+        out.extend(s.cand[..k].iter().map(|x| x.1));
+    }
+}
+
+#[derive(Default)]
+struct KnnScratch {
+    dist: Vec<f32>,
+    sample: Vec<f32>,
+    cand: Vec<(f32, u32)>,
+    sel: Vec<(f32, u32)>,
+}
+
+/// Reusable buffers for [`prepare_with`].
+#[derive(Default)]
+pub struct PrepareScratch {
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+    zs: Vec<f32>,
+    dist: Vec<f32>,
+    picks: Vec<usize>,
+    knn: KnnScratch,
+    nn: Vec<u32>,
+}
+
+/// Canonicalises and groups one patch: bit-identical to [`crate::preprocess::prepare`], faster.
+pub fn prepare(patch: &Patch, spec: &PatchSpec, cfg: &NetConfig) -> Prepared {
+    prepare_with(patch, spec, cfg, &mut PrepareScratch::default())
+}
+
+/// [`prepare`] with caller-owned scratch buffers.
+pub fn prepare_with(
+    patch: &Patch,
+    spec: &PatchSpec,
+    cfg: &NetConfig,
+    s: &mut PrepareScratch,
+) -> Prepared {
+    let (centre, n) = pose(patch, spec);
+    let e1 = any_perpendicular(n);
+    let e2 = cross(n, e1);
+    let sc = 2.0 / spec.side;
+    let to_local = |v: P3| [dot(v, e1), dot(v, e2), dot(v, n)];
+    let xyz: Vec<P3> = patch
+        .xyz()
+        .map(|p| scale(to_local(sub(p, centre)), sc))
+        .collect();
+    let normals: Vec<P3> = patch
+        .points
+        .iter()
+        .map(|p| to_local([p[3], p[4], p[5]]))
+        .collect();
+    if !xyz.iter().flatten().all(|v| v.is_finite()) {
+        // Only for input that `LearnedScorer::prepare` refuses anyway: keep the reference's
+        // behaviour (total order on NaN) without reasoning about it here.
+        return crate::preprocess::prepare(patch, spec, cfg);
+    }
+    s.xs.clear();
+    s.ys.clear();
+    s.zs.clear();
+    for p in &xyz {
+        s.xs.push(p[0]);
+        s.ys.push(p[1]);
+        s.zs.push(p[2]);
+    }
+    farthest_points_into(&s.xs, &s.ys, &s.zs, cfg.s1, &mut s.dist, &mut s.picks);
+    let c1xyz: Vec<P3> = s.picks.iter().map(|&i| xyz[i]).collect();
+    let mut sa1 = Vec::with_capacity(cfg.s1 * cfg.k1 * SA1_IN);
+    for c in &c1xyz {
+        nearest_exact(
+            &xyz,
+            (&s.xs, &s.ys, &s.zs),
+            c,
+            cfg.k1,
+            &mut s.knn,
+            &mut s.nn,
+        );
+        for &j in &s.nn {
+            let (p, q) = (xyz[j as usize], normals[j as usize]);
+            sa1.extend_from_slice(&[p[0] - c[0], p[1] - c[1], p[2] - c[2], q[0], q[1], q[2]]);
+        }
+    }
+    s.xs.clear();
+    s.ys.clear();
+    s.zs.clear();
+    for p in &c1xyz {
+        s.xs.push(p[0]);
+        s.ys.push(p[1]);
+        s.zs.push(p[2]);
+    }
+    farthest_points_into(&s.xs, &s.ys, &s.zs, cfg.s2, &mut s.dist, &mut s.picks);
+    let mut sa2_idx = Vec::with_capacity(cfg.s2 * cfg.k2);
+    let mut sa2_rel = Vec::with_capacity(cfg.s2 * cfg.k2 * 3);
+    let mut glob = Vec::with_capacity(cfg.s2 * 3);
+    for &ci in &s.picks {
+        let c = c1xyz[ci];
+        glob.extend_from_slice(&c);
+        nearest_exact(
+            &c1xyz,
+            (&s.xs, &s.ys, &s.zs),
+            &c,
+            cfg.k2,
+            &mut s.knn,
+            &mut s.nn,
+        );
+        for &j in &s.nn {
+            let p = c1xyz[j as usize];
+            sa2_idx.push(j);
+            sa2_rel.extend_from_slice(&[p[0] - c[0], p[1] - c[1], p[2] - c[2]]);
+        }
+    }
+    Prepared {
+        centre,
+        normal: n,
+        sa1,
+        sa2_idx,
+        sa2_rel,
+        glob,
+    }
+}
