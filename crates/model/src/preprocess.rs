@@ -5,9 +5,7 @@
 //! divided by half the patch side. The encoder therefore never sees the patch's pose, only its
 //! shape; the pose enters the head as rotation-invariant pair features ([`pair_features`]).
 use crate::network::NetConfig;
-use rcvgrasp_core::geometry::{
-    angle_deg, any_perpendicular, cross, dot, norm, pca, scale, sub, P3,
-};
+use rcvgrasp_core::geometry::{angle_deg, any_perpendicular, cross, dot, norm, scale, sub, P3};
 use rcvgrasp_core::{Patch, PatchSpec};
 
 /// Number of rotation-invariant pair features fed to the head.
@@ -65,20 +63,10 @@ pub fn nearest(pts: &[P3], q: &P3, k: usize, scratch: &mut Vec<(f32, u32)>) -> V
 
 /// Contact point and outward normal of a patch (central 16 × 16 PCA, signed by the normal channel).
 pub fn pose(patch: &Patch, spec: &PatchSpec) -> (P3, P3) {
-    let g = spec.grid;
-    let w = g / 2;
-    let lo = (g - w) / 2;
-    let central: Vec<P3> = (lo..lo + w)
-        .flat_map(|r| (lo..lo + w).map(move |c| r * g + c))
-        .map(|k| [patch.points[k][0], patch.points[k][1], patch.points[k][2]])
-        .collect();
-    let n = pca(&central).1[2];
-    let n = if dot(n, patch.mean_normal()) < 0.0 {
-        scale(n, -1.0)
-    } else {
-        n
-    };
-    (patch.centre(spec), n)
+    (
+        patch.centre(spec),
+        patch.central_normal(spec, spec.grid / 2),
+    )
 }
 
 /// Canonicalises and groups one patch.
