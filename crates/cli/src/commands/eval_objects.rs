@@ -26,7 +26,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Where the development data keeps the ACRONYM mug.
-pub const DEFAULT_ACRONYM: &str = "/work/shared/data/grasps/acronym";
+/// (relative to the repository root: `shared/` sits beside the checkout).
+pub const DEFAULT_ACRONYM: &str = "../shared/data/grasps/acronym";
 /// The files `--acronym` must hold.
 const ACRONYM_FILES: [&str; 3] = [
     "Mug_scaled_metres.ply",

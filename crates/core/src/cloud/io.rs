@@ -1293,7 +1293,8 @@ pub(crate) mod tests {
 
     /// The path of a data file shared with the project.
     pub(crate) fn data(rel: &str) -> PathBuf {
-        PathBuf::from("/work/shared/data").join(rel)
+        // The shared data folder sits beside the repository (as in CI).
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).join(rel)
     }
 
     fn tmp() -> tempfile::TempDir {

@@ -163,7 +163,10 @@ mod tests {
     use crate::objects::force_closure::force_closure;
     use crate::objects::primitives::box_mesh;
 
-    const DATA: &str = "/work/shared/data/grasps/acronym";
+    const DATA: &str = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/grasps/acronym"
+    );
 
     #[test]
     fn hand_made_grasp_hits_the_box_faces() {
