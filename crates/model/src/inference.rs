@@ -16,11 +16,11 @@
 //! k-th and (k+1)-th distances tie (it happens: ~1 query in 1 500 on the reference set) it falls
 //! back to [`crate::preprocess::nearest`], so the result is bit-identical in every case.
 use crate::network::{Net, NetConfig};
-use crate::preprocess::{nearest, pair_features, pose, Prepared, PAIR_FEATURES, SA1_IN};
+use crate::preprocess::{local_frame, nearest, pair_features, Prepared, PAIR_FEATURES, SA1_IN};
 use burn::module::{Module, ModuleVisitor, Param};
 use burn::tensor::Tensor;
 use rayon::prelude::*;
-use rcvgrasp_core::geometry::{any_perpendicular, cross, dot, scale, sub, P3};
+use rcvgrasp_core::geometry::P3;
 use rcvgrasp_core::{Patch, PatchSpec};
 use std::collections::HashMap;
 
@@ -590,20 +590,7 @@ pub fn prepare_with(
     cfg: &NetConfig,
     s: &mut PrepareScratch,
 ) -> Prepared {
-    let (centre, n) = pose(patch, spec);
-    let e1 = any_perpendicular(n);
-    let e2 = cross(n, e1);
-    let sc = 2.0 / spec.side;
-    let to_local = |v: P3| [dot(v, e1), dot(v, e2), dot(v, n)];
-    let xyz: Vec<P3> = patch
-        .xyz()
-        .map(|p| scale(to_local(sub(p, centre)), sc))
-        .collect();
-    let normals: Vec<P3> = patch
-        .points
-        .iter()
-        .map(|p| to_local([p[3], p[4], p[5]]))
-        .collect();
+    let (centre, n, xyz, normals) = local_frame(patch, spec);
     if !xyz.iter().flatten().all(|v| v.is_finite()) {
         // Only for input that `LearnedScorer::prepare` refuses anyway: keep the reference's
         // behaviour (total order on NaN) without reasoning about it here.

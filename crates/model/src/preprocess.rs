@@ -69,22 +69,29 @@ pub fn pose(patch: &Patch, spec: &PatchSpec) -> (P3, P3) {
     )
 }
 
-/// Canonicalises and groups one patch.
-pub fn prepare(patch: &Patch, spec: &PatchSpec, cfg: &NetConfig) -> Prepared {
+/// A patch in its own frame: `(centre, normal, xyz, normals)` with xyz over half the side.
+pub fn local_frame(patch: &Patch, spec: &PatchSpec) -> (P3, P3, Vec<P3>, Vec<P3>) {
     let (centre, n) = pose(patch, spec);
     let e1 = any_perpendicular(n);
     let e2 = cross(n, e1);
     let s = 2.0 / spec.side;
     let to_local = |v: P3| [dot(v, e1), dot(v, e2), dot(v, n)];
-    let xyz: Vec<P3> = patch
+    let xyz = patch
         .xyz()
         .map(|p| scale(to_local(sub(p, centre)), s))
         .collect();
-    let normals: Vec<P3> = patch
+    let normals = patch
         .points
         .iter()
         .map(|p| to_local([p[3], p[4], p[5]]))
         .collect();
+    (centre, n, xyz, normals)
+}
+
+/// Canonicalises and groups one patch (the reference implementation training uses;
+/// `inference::prepare` is a faster, bit-identical version).
+pub fn prepare(patch: &Patch, spec: &PatchSpec, cfg: &NetConfig) -> Prepared {
+    let (centre, n, xyz, normals) = local_frame(patch, spec);
 
     let mut scratch = Vec::new();
     let c1 = farthest_points(&xyz, cfg.s1);
