@@ -133,12 +133,24 @@ pub fn remove_statistical_outliers(cloud: &PointCloud, k: usize, std_ratio: f32)
 /// viewpoints; else the sign of the existing normals when present; else away from the centroid.
 /// Non-finite points get a zero normal.
 pub fn estimate_normals(cloud: &mut PointCloud, k: usize) {
+    let index = CloudIndex::new(&cloud.points);
+    let all: Vec<usize> = (0..cloud.points.len()).collect();
+    cloud.normals = Some(estimate_normals_at(cloud, &index, k, &all));
+}
+
+/// [`estimate_normals`] for the points `which` only (detection needs normals at its sampled
+/// contacts, not at every point). `index` must index `cloud.points`.
+pub fn estimate_normals_at(
+    cloud: &PointCloud,
+    index: &CloudIndex,
+    k: usize,
+    which: &[usize],
+) -> Vec<P3> {
     let k = k.max(3);
-    let knn = CloudIndex::new(&cloud.points);
     let centroid = crate::geometry::mean(cloud.points.iter().copied().filter(is_finite3));
     let old = cloud
         .normals
-        .take()
+        .as_ref()
         .filter(|n| n.len() == cloud.points.len());
     let points = &cloud.points;
     let viewpoints: Vec<P3> = cloud
@@ -147,22 +159,25 @@ pub fn estimate_normals(cloud: &mut PointCloud, k: usize) {
         .copied()
         .filter(is_finite3)
         .collect();
-    let normals: Vec<P3> = (0..points.len())
-        .into_par_iter()
-        .map(|i| {
+    which
+        .par_iter()
+        .map(|&i| {
             let p = points[i];
             if !is_finite3(&p) {
                 return [0.0; 3];
             }
-            let nb: Vec<P3> = knn.nearest(&p, k).into_iter().map(|j| points[j]).collect();
-            let (_, axes) = pca(&nb);
-            let n = axes[2];
+            let nb: Vec<P3> = index
+                .nearest(&p, k)
+                .into_iter()
+                .map(|j| points[j])
+                .collect();
+            let n = pca(&nb).1[2];
             let toward = if let Some(v) = viewpoints
                 .iter()
                 .min_by(|a, b| dist2(**a, p).total_cmp(&dist2(**b, p)))
             {
                 sub(*v, p)
-            } else if let Some(o) = &old {
+            } else if let Some(o) = old {
                 o[i]
             } else {
                 sub(p, centroid)
@@ -173,8 +188,7 @@ pub fn estimate_normals(cloud: &mut PointCloud, k: usize) {
                 n
             }
         })
-        .collect();
-    cloud.normals = Some(normals);
+        .collect()
 }
 
 /// The points with `min <= p <= max` on every axis (normals kept, viewpoints unchanged).

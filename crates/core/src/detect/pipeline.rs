@@ -6,7 +6,8 @@ use super::pose::{grasp_pose, GraspPose};
 use super::sampling::{sample_centres, Sampling};
 use crate::cloud::index::CloudIndex;
 use crate::cloud::preprocess::{
-    crop_box, estimate_normals, remove_plane_ransac, remove_statistical_outliers, voxel_downsample,
+    crop_box, estimate_normals, estimate_normals_at, remove_plane_ransac,
+    remove_statistical_outliers, voxel_downsample,
 };
 use crate::cloud::PointCloud;
 use crate::geometry::{add, mean, norm, normalize, scale, sub, P3};
@@ -32,10 +33,18 @@ pub struct Preprocess {
 }
 
 impl Preprocess {
-    /// Crop, down-sample, remove outliers and the table, then estimate normals where the input
-    /// had none.
+    /// [`Preprocess::geometry`], then normals at every point where the input had none.
     pub fn apply(&self, cloud: PointCloud, seed: u64) -> PointCloud {
         let had_normals = cloud.normals.is_some();
+        let mut c = self.geometry(cloud, seed);
+        if !had_normals && !c.points.is_empty() {
+            estimate_normals(&mut c, self.normal_k);
+        }
+        c
+    }
+
+    /// Crop, down-sample, remove outliers and the table.
+    pub fn geometry(&self, cloud: PointCloud, seed: u64) -> PointCloud {
         let mut c = cloud;
         if let Some((lo, hi)) = self.crop {
             c = crop_box(&c, lo, hi);
@@ -48,9 +57,6 @@ impl Preprocess {
         }
         if let Some(d) = self.remove_plane {
             c = remove_plane_ransac(&c, d, 500, seed).0;
-        }
-        if !had_normals && !c.points.is_empty() {
-            estimate_normals(&mut c, self.normal_k);
         }
         c
     }
@@ -206,7 +212,7 @@ pub fn detect(
         ..Default::default()
     };
     let had_normals = cloud.normals.is_some();
-    let c = cfg.preprocess.apply(cloud, cfg.seed);
+    let c = cfg.preprocess.geometry(cloud, cfg.seed);
     clock.lap("preprocess");
     if c.points.len() < 50 {
         return Err(CoreError::Input(format!(
@@ -220,10 +226,17 @@ pub fn detect(
     let picks = sample_centres(&c.points, cfg.samples, cfg.sampling, cfg.seed);
     stats.samples = picks.len();
     clock.lap("sampling");
+    // Outward normals are needed only at the contacts: estimated there unless the input had them.
+    let outward: Vec<P3> = match &c.normals {
+        Some(n) => picks.iter().map(|&i| n[i]).collect(),
+        None => estimate_normals_at(&c, &index, cfg.preprocess.normal_k, &picks),
+    };
+    clock.lap("normals");
     let extractor = PatchExtractor::new(*spec, cfg.extract);
     let cut: Vec<(usize, Patch)> = picks
         .par_iter()
-        .filter_map(|&i| extractor.extract(&c, &index, i).map(|p| (i, p)))
+        .zip(&outward)
+        .filter_map(|(&i, &n)| extractor.extract_oriented(&c, &index, i, n).map(|p| (i, p)))
         .collect();
     let (idx, patches): (Vec<usize>, Vec<Patch>) = cut.into_iter().unzip();
     stats.patches = patches.len();

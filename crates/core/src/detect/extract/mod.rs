@@ -40,9 +40,19 @@ impl PatchExtractor {
     /// The patch around cloud point `centre` (whose normal orients it), or `None` where the cloud
     /// has too few points there. `cloud.normals` must be set.
     pub fn extract(&self, cloud: &PointCloud, index: &CloudIndex, centre: usize) -> Option<Patch> {
-        let normals = cloud.normals.as_ref()?;
+        let outward = cloud.normals.as_ref()?[centre];
+        self.extract_oriented(cloud, index, centre, outward)
+    }
+
+    /// [`PatchExtractor::extract`] with the contact's outward normal given.
+    pub fn extract_oriented(
+        &self,
+        cloud: &PointCloud,
+        index: &CloudIndex,
+        centre: usize,
+        outward: P3,
+    ) -> Option<Patch> {
         let c = cloud.points[centre];
-        let outward = normals[centre];
         match self.mode {
             ExtractMode::Extent => self.extent_patch(cloud, index, c, outward),
             ExtractMode::Nearest => self.nearest_patch(cloud, index, c, outward),
