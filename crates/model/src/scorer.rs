@@ -31,10 +31,9 @@ pub struct LearnedScorer {
     pub header: Option<WeightsHeader>,
 }
 
-/// Where the time of one `score_candidates_timed` call went.
+/// Where the time of one [`LearnedScorer::score_prepared`] call went.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ScoreTimings {
-    pub prepare_ms: f64,
     pub encode_ms: f64,
     pub head_ms: f64,
 }
@@ -179,19 +178,6 @@ impl LearnedScorer {
         }
         t.head_ms = start.elapsed().as_secs_f64() * 1e3;
         (out, t)
-    }
-
-    /// [`PairScorer::score_candidates`] with a breakdown of where the time went.
-    pub fn score_candidates_timed(
-        &self,
-        patches: &[Patch],
-        pairs: &[(usize, usize)],
-    ) -> Result<(Vec<f32>, ScoreTimings)> {
-        let start = Instant::now();
-        let prepared = self.prepare(patches)?;
-        let prepare_ms = start.elapsed().as_secs_f64() * 1e3;
-        let (s, t) = self.score_prepared(&prepared, pairs);
-        Ok((s, ScoreTimings { prepare_ms, ..t }))
     }
 
     /// The thesis-faithful path: both patches of every pair go through the encoder again (2 encoder
