@@ -1,19 +1,9 @@
 //! Bad input: a clear message naming the file or the problem, exit code ≠ 0, no panic, no
-//! partial output — for every command.
+//! partial output — for every command, one test per case so one failure hides no other.
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const BIN: &str = env!("CARGO_BIN_EXE_rcvgrasp");
-const WEIGHTS: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../weights/rcvgrasp-pointnet.rcvg"
-);
-
-struct Case {
-    args: Vec<String>,
-    /// Text the error must contain.
-    expect: &'static str,
-}
 
 fn s(v: &[&str]) -> Vec<String> {
     v.iter().map(|x| x.to_string()).collect()
@@ -29,239 +19,465 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
     path
 }
 
-fn run(case: &Case) {
-    let out = Command::new(BIN).args(&case.args).output().unwrap();
+/// Runs the binary and checks the failure: exit ≠ 0, no panic, `expect` in the message.
+fn refused(args: &[String], expect: &str) {
+    let out = Command::new(BIN).args(args).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{:?} succeeded", case.args);
-    assert!(!err.contains("panicked"), "{:?} panicked: {err}", case.args);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
     assert!(
-        err.contains(case.expect),
-        "{:?}: expected `{}` in: {err}",
-        case.args,
-        case.expect
+        err.contains(expect),
+        "{args:?}: expected `{expect}` in: {err}"
     );
 }
 
 fn detect(input: &Path, extra: &[&str]) -> Vec<String> {
-    let mut v = s(&["detect", &p(input), "--weights", WEIGHTS]);
+    let mut v = s(&["detect", &p(input)]);
     v.extend(s(extra));
     v
 }
 
 const PLY_HEAD: &str = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
 
-#[test]
-fn bad_input_is_refused_clearly() {
-    let t = tempfile::tempdir().unwrap();
-    let d = t.path();
-    let file = write(d, "a-file", b"x");
-    let truncated_ply = write(
-        d,
-        "truncated.ply",
-        format!("{PLY_HEAD}0 0 0\n1 1").as_bytes(),
-    );
-    let bad_header = write(d, "badheader.ply", b"plx\nformat ascii 1.0\nend_header\n");
-    let empty_ply = write(
-        d,
-        "empty.ply",
-        PLY_HEAD.replace("vertex 3", "vertex 0").as_bytes(),
-    );
-    let few = write(
-        d,
-        "few.ply",
-        format!("{}0 0 0\n0.001 0 0\n0 0.001 0\n", PLY_HEAD).as_bytes(),
-    );
-    let bad_pcd = write(d, "bad.pcd", b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n0 0 0\n");
-    let no_faces = write(d, "nofaces.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n");
-    let bad_k = write(d, "K.txt", b"1 0 0\n0 1 0\n");
-    let depth = write(d, "depth.png", b"\x89PNG\r\n\x1a\nnot really");
-    let gripper = write(
-        d,
-        "g.toml",
-        b"name = \"bad\"\nmin_opening_m = 0.09\nmax_opening_m = 0.08\nfinger_width_m = 0.02\nfinger_thickness_m = 0.01\nfinger_depth_m = 0.04\npalm_depth_m = 0.03\npalm_width_m = 0.1\n",
-    );
-    let garbage_weights = write(d, "w.rcvg", b"garbage");
-    let unknown_ext = write(d, "cloud.xyz", b"0 0 0\n");
-    // A .npy N×3 float32 with a NaN.
-    let mut npy = b"\x93NUMPY\x01\x00".to_vec();
-    let header = "{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }";
-    let pad = 64 - (10 + header.len() + 1) % 64;
-    let h = format!("{header}{}\n", " ".repeat(pad));
-    npy.extend((h.len() as u16).to_le_bytes());
-    npy.extend(h.as_bytes());
-    for v in [0.0f32, 0.0, 0.0, f32::NAN, 1.0, 1.0] {
-        npy.extend(v.to_le_bytes());
-    }
-    let nan_npy = write(d, "nan.npy", &npy);
-    let demo = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../assets/demo/006_mustard_bottle.ply"
-    ));
-    let out_json = d.join("missing-folder").join("g.json");
-    let side_ply = d.join("side.ply");
+/// Every bad file the cases need, in one temporary folder.
+struct Fixtures {
+    _dir: tempfile::TempDir,
+    d: PathBuf,
+    file: PathBuf,
+    truncated_ply: PathBuf,
+    bad_header: PathBuf,
+    empty_ply: PathBuf,
+    few: PathBuf,
+    bad_pcd: PathBuf,
+    no_faces: PathBuf,
+    bad_k: PathBuf,
+    depth: PathBuf,
+    gripper: PathBuf,
+    garbage_weights: PathBuf,
+    unknown_ext: PathBuf,
+    nan_npy: PathBuf,
+    demo: PathBuf,
+    out_json: PathBuf,
+    side_ply: PathBuf,
+}
 
-    let cases = vec![
-        Case {
-            args: s(&["synth", "--count", "0", "--out", &p(&d.join("o"))]),
-            expect: "--count",
-        },
-        Case {
-            args: s(&["synth", "--count=-5", "--out", &p(&d.join("o"))]),
-            expect: "--count",
-        },
-        Case {
-            args: s(&["synth", "--count", "10", "--out", &p(&file.join("out"))]),
-            expect: "a-file",
-        },
-        Case {
-            args: s(&[
-                "synth",
-                "--count",
-                "10",
-                "--d-min-mm",
-                "90",
-                "--out",
-                &p(&d.join("o")),
-            ]),
-            expect: "Dmin",
-        },
-        Case {
-            args: s(&[
-                "synth",
-                "--count",
-                "10",
-                "--max-lateral-mm",
-                "30",
-                "--out",
-                &p(&d.join("o")),
-            ]),
-            expect: "[5, 15] mm",
-        },
-        Case {
-            args: s(&["synth", "--preset", "nope", "--out", &p(&d.join("o"))]),
-            expect: "unknown preset",
-        },
-        Case {
-            args: s(&[
-                "synth",
-                "--count",
-                "10",
-                "--seed",
-                "8589934592",
-                "--out",
-                &p(&d.join("o")),
-            ]),
-            expect: "2^32",
-        },
-        Case {
-            args: s(&["eval", "--scorer", "oracle", "--data", &p(d)]),
-            expect: "unknown scorer",
-        },
-        Case {
-            args: s(&[
-                "eval",
-                "--scorer",
-                "analytic",
-                "--data",
-                &p(&d.join("none")),
-            ]),
-            expect: "manifest.json",
-        },
-        Case {
-            args: s(&["train", "--seed", "8589934592", "--out", &p(&d.join("run"))]),
-            expect: "2^32",
-        },
-        Case {
-            args: detect(&d.join("missing.ply"), &[]),
-            expect: "missing.ply",
-        },
-        Case {
-            args: detect(&truncated_ply, &[]),
-            expect: "truncated.ply",
-        },
-        Case {
-            args: detect(&bad_header, &[]),
-            expect: "badheader.ply",
-        },
-        Case {
-            args: detect(&empty_ply, &[]),
-            expect: "empty.ply",
-        },
-        Case {
-            args: detect(&few, &[]),
-            expect: "points",
-        },
-        Case {
-            args: detect(&bad_pcd, &[]),
-            expect: "bad.pcd",
-        },
-        Case {
-            args: detect(&no_faces, &[]),
-            expect: "nofaces.obj",
-        },
-        Case {
-            args: detect(&nan_npy, &[]),
-            expect: "nan.npy",
-        },
-        Case {
-            args: detect(&depth, &["--intrinsics", &p(&bad_k)]),
-            expect: "3×3",
-        },
-        Case {
-            args: detect(&depth, &[]),
-            expect: "--intrinsics",
-        },
-        Case {
-            args: detect(&unknown_ext, &[]),
-            expect: "cloud.xyz",
-        },
-        Case {
-            args: detect(&demo, &["--gripper", &p(&gripper)]),
-            expect: "g.toml",
-        },
-        Case {
-            args: detect(&demo, &["--gripper", "no-such-gripper"]),
-            expect: "no-such-gripper",
-        },
-        Case {
-            args: detect(&demo, &["--units", "furlongs"]),
-            expect: "--units",
-        },
-        Case {
-            args: detect(&demo, &["--samples", "1"]),
-            expect: "--samples",
-        },
-        Case {
-            args: detect(&demo, &["--extrinsic", &p(&file), "--extrinsic", &p(&file)]),
-            expect: "one per input",
-        },
-        Case {
-            args: detect(&demo, &["--scorer", "magic"]),
-            expect: "unknown --scorer",
-        },
-        Case {
-            args: s(&["detect", &p(&demo), "--weights", &p(&garbage_weights)]),
-            expect: "w.rcvg",
-        },
-        Case {
-            args: detect(
-                &demo,
-                &[
-                    "--samples",
-                    "20",
-                    "--out",
-                    &p(&out_json),
-                    "--ply",
-                    &p(&side_ply),
-                ],
-            ),
-            expect: "g.json",
-        },
-    ];
-    for c in &cases {
-        run(c);
+impl Fixtures {
+    fn new() -> Self {
+        let t = tempfile::tempdir().unwrap();
+        let d = t.path().to_path_buf();
+        let d = d.as_path();
+        let file = write(d, "a-file", b"x");
+        let truncated_ply = write(
+            d,
+            "truncated.ply",
+            format!("{PLY_HEAD}0 0 0\n1 1").as_bytes(),
+        );
+        let bad_header = write(d, "badheader.ply", b"plx\nformat ascii 1.0\nend_header\n");
+        let empty_ply = write(
+            d,
+            "empty.ply",
+            PLY_HEAD.replace("vertex 3", "vertex 0").as_bytes(),
+        );
+        let few = write(
+            d,
+            "few.ply",
+            format!("{}0 0 0\n0.001 0 0\n0 0.001 0\n", PLY_HEAD).as_bytes(),
+        );
+        let bad_pcd = write(d, "bad.pcd", b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n0 0 0\n");
+        let no_faces = write(d, "nofaces.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+        let bad_k = write(d, "K.txt", b"1 0 0\n0 1 0\n");
+        let depth = write(d, "depth.png", b"\x89PNG\r\n\x1a\nnot really");
+        let gripper = write(
+            d,
+            "g.toml",
+            b"name = \"bad\"\nmin_opening_m = 0.09\nmax_opening_m = 0.08\nfinger_width_m = 0.02\nfinger_thickness_m = 0.01\nfinger_depth_m = 0.04\npalm_depth_m = 0.03\npalm_width_m = 0.1\n",
+        );
+        let garbage_weights = write(d, "w.safetensors", b"garbage");
+        let unknown_ext = write(d, "cloud.xyz", b"0 0 0\n");
+        // A .npy N×3 float32 with a NaN.
+        let mut npy = b"\x93NUMPY\x01\x00".to_vec();
+        let header = "{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }";
+        let pad = 64 - (10 + header.len() + 1) % 64;
+        let h = format!("{header}{}\n", " ".repeat(pad));
+        npy.extend((h.len() as u16).to_le_bytes());
+        npy.extend(h.as_bytes());
+        for v in [0.0f32, 0.0, 0.0, f32::NAN, 1.0, 1.0] {
+            npy.extend(v.to_le_bytes());
+        }
+        let nan_npy = write(d, "nan.npy", &npy);
+        let demo = PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../assets/demo/006_mustard_bottle.ply"
+        ));
+        let out_json = d.join("missing-folder").join("g.json");
+        let side_ply = d.join("side.ply");
+
+        Fixtures {
+            d: d.to_path_buf(),
+            _dir: t,
+            file,
+            truncated_ply,
+            bad_header,
+            empty_ply,
+            few,
+            bad_pcd,
+            no_faces,
+            bad_k,
+            depth,
+            gripper,
+            garbage_weights,
+            unknown_ext,
+            nan_npy,
+            demo,
+            out_json,
+            side_ply,
+        }
     }
+}
+
+#[test]
+fn synth_count_zero() {
+    let f = Fixtures::new();
+    refused(
+        &s(&["synth", "--count", "0", "--out", &p(&f.d.join("o"))]),
+        "--count",
+    );
+}
+
+#[test]
+fn synth_count_negative() {
+    let f = Fixtures::new();
+    refused(
+        &s(&["synth", "--count=-5", "--out", &p(&f.d.join("o"))]),
+        "--count",
+    );
+}
+
+#[test]
+fn synth_out_under_a_file() {
+    let f = Fixtures::new();
+    refused(
+        &s(&["synth", "--count", "10", "--out", &p(&f.file.join("out"))]),
+        "a-file",
+    );
+}
+
+#[test]
+fn synth_dmin_above_dmax() {
+    let f = Fixtures::new();
+    refused(
+        &s(&[
+            "synth",
+            "--count",
+            "10",
+            "--d-min-mm",
+            "90",
+            "--out",
+            &p(&f.d.join("o")),
+        ]),
+        "Dmin",
+    );
+}
+
+#[test]
+fn synth_lateral_out_of_range() {
+    let f = Fixtures::new();
+    refused(
+        &s(&[
+            "synth",
+            "--count",
+            "10",
+            "--max-lateral-mm",
+            "30",
+            "--out",
+            &p(&f.d.join("o")),
+        ]),
+        "[5, 15] mm",
+    );
+}
+
+#[test]
+fn synth_unknown_preset() {
+    let f = Fixtures::new();
+    refused(
+        &s(&["synth", "--preset", "nope", "--out", &p(&f.d.join("o"))]),
+        "unknown preset",
+    );
+}
+
+#[test]
+fn synth_reserved_seed() {
+    let f = Fixtures::new();
+    refused(
+        &s(&[
+            "synth",
+            "--count",
+            "10",
+            "--seed",
+            "8589934592",
+            "--out",
+            &p(&f.d.join("o")),
+        ]),
+        "2^32",
+    );
+}
+
+#[test]
+fn eval_unknown_scorer() {
+    let f = Fixtures::new();
+    refused(
+        &s(&["eval", "--scorer", "oracle", "--data", &p(&f.d)]),
+        "invalid value 'oracle' for '--scorer",
+    );
+}
+
+#[test]
+fn eval_missing_manifest() {
+    let f = Fixtures::new();
+    refused(
+        &s(&[
+            "eval",
+            "--scorer",
+            "analytic",
+            "--data",
+            &p(&f.d.join("none")),
+        ]),
+        "manifest.json",
+    );
+}
+
+#[cfg(feature = "train")]
+#[test]
+fn train_reserved_seed() {
+    let f = Fixtures::new();
+    refused(
+        &s(&[
+            "train",
+            "--seed",
+            "8589934592",
+            "--out",
+            &p(&f.d.join("run")),
+        ]),
+        "2^32",
+    );
+}
+
+#[cfg(not(feature = "train"))]
+#[test]
+fn train_without_the_feature_says_how_to_get_it() {
+    let f = Fixtures::new();
+    refused(
+        &s(&[
+            "train",
+            "--seed",
+            "8589934592",
+            "--out",
+            &p(&f.d.join("run")),
+        ]),
+        "--features train",
+    );
+}
+
+#[test]
+fn detect_missing_file() {
+    let f = Fixtures::new();
+    refused(&detect(&f.d.join("missing.ply"), &[]), "missing.ply");
+}
+
+#[test]
+fn detect_truncated_ply() {
+    let f = Fixtures::new();
+    refused(&detect(&f.truncated_ply, &[]), "truncated.ply");
+}
+
+#[test]
+fn detect_bad_ply_header() {
+    let f = Fixtures::new();
+    refused(&detect(&f.bad_header, &[]), "badheader.ply");
+}
+
+#[test]
+fn detect_empty_ply() {
+    let f = Fixtures::new();
+    refused(&detect(&f.empty_ply, &[]), "empty.ply");
+}
+
+#[test]
+fn detect_too_few_points() {
+    let f = Fixtures::new();
+    refused(&detect(&f.few, &[]), "points");
+}
+
+#[test]
+fn detect_bad_pcd() {
+    let f = Fixtures::new();
+    refused(&detect(&f.bad_pcd, &[]), "bad.pcd");
+}
+
+#[test]
+fn detect_obj_without_faces() {
+    let f = Fixtures::new();
+    refused(&detect(&f.no_faces, &[]), "nofaces.obj");
+}
+
+#[test]
+fn detect_nan_in_npy() {
+    let f = Fixtures::new();
+    refused(&detect(&f.nan_npy, &[]), "nan.npy");
+}
+
+#[test]
+fn detect_bad_intrinsics() {
+    let f = Fixtures::new();
+    refused(&detect(&f.depth, &["--intrinsics", &p(&f.bad_k)]), "3×3");
+}
+
+#[test]
+fn detect_depth_without_intrinsics() {
+    let f = Fixtures::new();
+    refused(&detect(&f.depth, &[]), "--intrinsics");
+}
+
+#[test]
+fn detect_unknown_extension() {
+    let f = Fixtures::new();
+    refused(&detect(&f.unknown_ext, &[]), "cloud.xyz");
+}
+
+#[test]
+fn detect_bad_gripper_file() {
+    let f = Fixtures::new();
+    refused(&detect(&f.demo, &["--gripper", &p(&f.gripper)]), "g.toml");
+}
+
+#[test]
+fn detect_unknown_gripper() {
+    let f = Fixtures::new();
+    refused(
+        &detect(&f.demo, &["--gripper", "no-such-gripper"]),
+        "no-such-gripper",
+    );
+}
+
+#[test]
+fn detect_unknown_units() {
+    let f = Fixtures::new();
+    refused(&detect(&f.demo, &["--units", "furlongs"]), "--units");
+}
+
+#[test]
+fn detect_one_sample() {
+    let f = Fixtures::new();
+    refused(&detect(&f.demo, &["--samples", "1"]), "--samples");
+}
+
+#[test]
+fn detect_extrinsics_count() {
+    let f = Fixtures::new();
+    refused(
+        &detect(
+            &f.demo,
+            &["--extrinsic", &p(&f.file), "--extrinsic", &p(&f.file)],
+        ),
+        "one per input",
+    );
+}
+
+#[test]
+fn detect_unknown_scorer() {
+    let f = Fixtures::new();
+    refused(
+        &detect(&f.demo, &["--scorer", "magic"]),
+        "invalid value 'magic' for '--scorer",
+    );
+}
+
+#[test]
+fn detect_garbage_weights() {
+    let f = Fixtures::new();
+    refused(
+        &detect(&f.demo, &["--weights", &p(&f.garbage_weights)]),
+        "w.safetensors",
+    );
+}
+
+#[test]
+fn detect_output_folder_missing() {
+    let f = Fixtures::new();
+    refused(
+        &detect(
+            &f.demo,
+            &[
+                "--samples",
+                "20",
+                "--out",
+                &p(&f.out_json),
+                "--ply",
+                &p(&f.side_ply),
+            ],
+        ),
+        "g.json",
+    );
     // The failed write left nothing behind, not even the PLY whose folder exists.
-    assert!(!side_ply.exists() && !out_json.exists());
-    assert!(cases.len() >= 20);
+    assert!(!f.side_ply.exists() && !f.out_json.exists());
+}
+
+#[test]
+fn detect_samples_beyond_the_quadratic_limit() {
+    let f = Fixtures::new();
+    refused(&detect(&f.demo, &["--samples", "5000000"]), "2..=2000");
+}
+
+#[test]
+fn detect_zero_grasps_requested() {
+    let f = Fixtures::new();
+    refused(&detect(&f.demo, &["--top", "0"]), "--top");
+}
+
+#[test]
+fn detect_too_few_mesh_samples() {
+    let f = Fixtures::new();
+    refused(
+        &detect(&f.demo, &["--mesh-samples", "10"]),
+        "1000..=5000000",
+    );
+}
+
+#[test]
+fn synth_count_beyond_the_disk_limit() {
+    let f = Fixtures::new();
+    refused(
+        &s(&["synth", "--count", "2000000", "--out", &p(&f.d.join("o"))]),
+        "49 GB",
+    );
+}
+
+#[test]
+fn render_image_too_large() {
+    let f = Fixtures::new();
+    let args = s(&[
+        "render",
+        "--mesh",
+        &p(&f.demo),
+        "--out",
+        &p(&f.d.join("r")),
+        "--width",
+        "100000",
+    ]);
+    refused(&args, "16..=8192");
+}
+
+#[test]
+fn render_no_views() {
+    let f = Fixtures::new();
+    let args = s(&[
+        "render",
+        "--mesh",
+        &p(&f.demo),
+        "--out",
+        &p(&f.d.join("r")),
+        "--views",
+        "0",
+    ]);
+    refused(&args, "--views");
 }

@@ -1,5 +1,5 @@
 //! Prepared patches packed into the flat arrays the network reads.
-use crate::network::NetConfig;
+use crate::config::NetConfig;
 use crate::preprocess::{pair_features, Prepared, PAIR_FEATURES, SA1_IN};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 

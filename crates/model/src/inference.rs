@@ -1,4 +1,4 @@
-//! Plain-Rust inference copy of a trained [`Net`] (no autodiff, no tensor library).
+//! Plain-Rust inference of the trained network (no autodiff, no tensor library, no burn).
 //!
 //! burn's per-op overhead dominates the encoder at these sizes (≈1.1 GMAC for 200 patches), so
 //! [`FastNet`] holds every `Linear` as row-major `[d_in, d_out]` f32 weights plus bias and runs
@@ -15,14 +15,13 @@
 //! leaves a few dozen kNN candidates to sort instead of a selection over all points; where the
 //! k-th and (k+1)-th distances tie (it happens: ~1 query in 1 500 on the reference set) it falls
 //! back to [`crate::preprocess::nearest`], so the result is bit-identical in every case.
-use crate::network::{Net, NetConfig};
+use crate::config::NetConfig;
 use crate::preprocess::{local_frame, nearest, pair_features, Prepared, PAIR_FEATURES, SA1_IN};
-use burn::module::{Module, ModuleVisitor, Param};
-use burn::tensor::Tensor;
+use crate::weights::Tensors;
+use crate::{ModelError, Result};
 use rayon::prelude::*;
 use rcvgrasp_core::geometry::P3;
 use rcvgrasp_core::{Patch, PatchSpec};
-use std::collections::HashMap;
 
 /// Patches per encoder work item and pairs per head work item.
 const PATCH_CHUNK: usize = 8;
@@ -117,45 +116,34 @@ fn mlp_forward(layers: &[Dense], x: &[f32], rows: usize, bufs: &mut [Vec<f32>; 2
     cur
 }
 
-/// Collects every float parameter of a module by its dotted path.
-#[derive(Default)]
-struct Collect {
-    path: Vec<String>,
-    params: HashMap<String, (Vec<usize>, Vec<f32>)>,
-}
+/// Takes dense layers out of a validated tensor map.
+struct Layers<'a>(&'a Tensors);
 
-impl ModuleVisitor for Collect {
-    fn enter_module(&mut self, name: &str, _container_type: &str) {
-        self.path.push(name.to_string());
-    }
-    fn exit_module(&mut self, _name: &str, _container_type: &str) {
-        self.path.pop();
-    }
-    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        let t = param.val();
-        let dims = t.dims().to_vec();
-        let v = t.into_data().try_to_vec::<f32>().expect("f32 parameter");
-        self.params.insert(self.path.join("."), (dims, v));
-    }
-}
-
-impl Collect {
-    fn dense(&mut self, prefix: &str, d_in: usize, d_out: usize) -> Dense {
-        let (dims, w) = self
-            .params
-            .remove(&format!("{prefix}.weight"))
-            .unwrap_or_else(|| panic!("network has no parameter {prefix}.weight"));
-        assert_eq!(dims, vec![d_in, d_out], "{prefix}.weight shape");
-        let b = match self.params.remove(&format!("{prefix}.bias")) {
-            Some((dims, b)) => {
-                assert_eq!(dims, vec![d_out], "{prefix}.bias shape");
-                b
+impl Layers<'_> {
+    fn dense(&self, prefix: &str, d_in: usize, d_out: usize) -> Result<Dense> {
+        let get = |suffix: &str, shape: &[usize]| -> Result<Vec<f32>> {
+            let name = format!("{prefix}.{suffix}");
+            match self.0.get(&name) {
+                Some(t)
+                    if t.shape == shape && t.values.len() == shape.iter().product::<usize>() =>
+                {
+                    Ok(t.values.clone())
+                }
+                Some(t) => Err(ModelError::Config(format!(
+                    "tensor `{name}` has shape {:?}, the architecture needs {shape:?}",
+                    t.shape
+                ))),
+                None => Err(ModelError::Config(format!("tensor `{name}` is missing"))),
             }
-            None => vec![0.0; d_out],
         };
-        Dense { d_in, d_out, w, b }
+        Ok(Dense {
+            d_in,
+            d_out,
+            w: get("weight", &[d_in, d_out])?,
+            b: get("bias", &[d_out])?,
+        })
     }
-    fn mlp(&mut self, prefix: &str, input: usize, widths: &[usize]) -> Vec<Dense> {
+    fn mlp(&self, prefix: &str, input: usize, widths: &[usize]) -> Result<Vec<Dense>> {
         let mut d = input;
         widths
             .iter()
@@ -169,7 +157,7 @@ impl Collect {
     }
 }
 
-/// Inference-only copy of a [`Net`]: see the module docs.
+/// Inference-only network: see the module docs.
 #[derive(Clone, Debug)]
 pub struct FastNet {
     cfg: NetConfig,
@@ -197,18 +185,19 @@ pub struct HeadTerms {
 }
 
 impl FastNet {
-    /// Copies the weights out of `net` (any backend state; only values are read).
-    pub fn from_net(net: &Net, cfg: &NetConfig) -> Self {
-        let mut c = Collect::default();
-        net.visit(&mut c);
+    /// Builds the network from `tensors` (as read by [`crate::weights`]), refusing an invalid
+    /// architecture or a missing or misshapen tensor.
+    pub fn from_tensors(cfg: &NetConfig, spec: &PatchSpec, tensors: &Tensors) -> Result<Self> {
+        cfg.validate(spec)?;
+        let c = Layers(tensors);
         let f = cfg.feature_dim();
-        let c1 = *cfg.sa1.last().unwrap();
-        let c2 = *cfg.sa2.last().unwrap();
-        let sa1 = c.mlp("encoder.sa1", SA1_IN, &cfg.sa1);
-        let sa2 = c.mlp("encoder.sa2", c1 + 3, &cfg.sa2);
-        let global = c.mlp("encoder.global", c2 + 3, &cfg.global);
+        let c1 = cfg.sa1_out();
+        let c2 = cfg.sa2_out();
+        let sa1 = c.mlp("encoder.sa1", SA1_IN, &cfg.sa1)?;
+        let sa2 = c.mlp("encoder.sa2", c1 + 3, &cfg.sa2)?;
+        let global = c.mlp("encoder.global", c2 + 3, &cfg.global)?;
         let h0 = cfg.head[0];
-        let first = c.dense("head.first", 2 * f + PAIR_FEATURES, h0);
+        let first = c.dense("head.first", 2 * f + PAIR_FEATURES, h0)?;
         let rows = |r: std::ops::Range<usize>, bias: Vec<f32>| Dense {
             d_in: r.len(),
             d_out: h0,
@@ -218,10 +207,10 @@ impl FastNet {
         let wa = rows(0..f, vec![0.0; h0]);
         let wb = rows(f..2 * f, vec![0.0; h0]);
         let wg = rows(2 * f..2 * f + PAIR_FEATURES, first.b.clone());
-        let rest = c.mlp("head.rest", h0, &cfg.head[1..]);
+        let rest = c.mlp("head.rest", h0, &cfg.head[1..])?;
         let last = *cfg.head.last().unwrap();
-        let out = c.dense("head.out", last, 1);
-        Self {
+        let out = c.dense("head.out", last, 1)?;
+        Ok(Self {
             cfg: cfg.clone(),
             sa1,
             sa2,
@@ -233,7 +222,7 @@ impl FastNet {
             rest,
             out_w: out.w,
             out_b: out.b[0],
-        }
+        })
     }
 
     pub fn config(&self) -> &NetConfig {
@@ -341,7 +330,7 @@ impl FastNet {
     }
 
     /// Logits (thesis convention: sigmoid = P(not graspable)) of pairs `(i, j)` of the patches in
-    /// `prepared`, from their head terms. Equivalent to [`Net::head_from_terms`].
+    /// `prepared`, from their head terms. Equivalent to burn's `Net::head_from_terms`.
     pub fn head_from_terms(
         &self,
         terms: &HeadTerms,

@@ -4,48 +4,12 @@
 //! linear, so it splits into `W_a f1 + W_b f2 + W_g g + b`: the per-patch terms are computed once
 //! per patch ([`Net::head_terms`]) and a pair costs an add plus two small layers ([`Net::head_from_terms`]).
 use crate::batch::PatchBatch;
+use crate::config::NetConfig;
 use crate::preprocess::{PAIR_FEATURES, SA1_IN};
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Int, Tensor};
-use serde::{Deserialize, Serialize};
-
-/// Sizes of the network; stored in the weights file and checked on load.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct NetConfig {
-    /// SA1 centres (farthest-point sampled) and neighbours per centre.
-    pub s1: usize,
-    pub k1: usize,
-    /// SA2 centres and neighbours (among the SA1 centres).
-    pub s2: usize,
-    pub k2: usize,
-    pub sa1: Vec<usize>,
-    pub sa2: Vec<usize>,
-    pub global: Vec<usize>,
-    pub head: Vec<usize>,
-}
-
-impl Default for NetConfig {
-    fn default() -> Self {
-        Self {
-            s1: 64,
-            k1: 24,
-            s2: 16,
-            k2: 8,
-            sa1: vec![32, 64],
-            sa2: vec![64, 128],
-            global: vec![128, 128],
-            head: vec![128, 64],
-        }
-    }
-}
-
-impl NetConfig {
-    pub fn feature_dim(&self) -> usize {
-        *self.global.last().unwrap()
-    }
-}
 
 #[derive(Module, Debug)]
 pub struct Mlp {

@@ -4,7 +4,7 @@
 //! points), z along the outward normal of a PCA plane over the central 16 × 16 points, lengths
 //! divided by half the patch side. The encoder therefore never sees the patch's pose, only its
 //! shape; the pose enters the head as rotation-invariant pair features ([`pair_features`]).
-use crate::network::NetConfig;
+use crate::config::NetConfig;
 use rcvgrasp_core::geometry::{angle_deg, any_perpendicular, cross, dot, norm, scale, sub, P3};
 use rcvgrasp_core::{Patch, PatchSpec};
 

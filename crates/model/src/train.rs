@@ -5,8 +5,10 @@
 //! Resuming restores the weights, the epoch, the data position and the learning rate; Adam's
 //! moment estimates are not saved (burn 0.22 has no optimizer record) and restart from zero.
 use crate::batch::{pair_tensor, PatchBatch};
-use crate::network::{Net, NetConfig};
+use crate::burn_bridge::{net_from_tensors, tensors_of};
+use crate::network::Net;
 use crate::preprocess::{prepare, Prepared};
+use crate::run::{EpochMetrics, RunFiles, TrainConfig, TrainState};
 use crate::scorer::LearnedScorer;
 use crate::weights::{self, WeightsHeader};
 use crate::{ModelError, Result};
@@ -14,135 +16,16 @@ use burn::module::{Module, ModuleVisitor, Param};
 use burn::nn::loss::BinaryCrossEntropyLossConfig;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{Device, Int, Tensor, TensorData};
-use indicatif::{ProgressBar, ProgressStyle};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use rcvgrasp_core::synth::{Generator, Preset, SynthConfig, RESERVED_SEED_START};
-use serde::{Deserialize, Serialize};
+use rcvgrasp_core::synth::{Generator, Preset};
+use serde::Serialize;
 use std::fs;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::mpsc::sync_channel;
 use std::time::Instant;
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct TrainConfig {
-    pub seed: u64,
-    pub epochs: usize,
-    /// Fresh synthetic pairs per epoch.
-    pub epoch_pairs: usize,
-    pub batch: usize,
-    pub lr: f64,
-    /// StepLR: the rate is multiplied by `lr_gamma` every `lr_step_epochs` epochs.
-    pub lr_gamma: f64,
-    pub lr_step_epochs: usize,
-    /// Global gradient-norm limit (PyTorch `clip_grad_norm_` semantics).
-    pub clip_norm: f32,
-    /// Pairs of the validation preset used every epoch (≤ 2 000).
-    pub val_pairs: usize,
-    /// Stop after this many minutes (the last epoch is finished and saved).
-    pub max_minutes: Option<f64>,
-    pub net: NetConfig,
-    pub synth: SynthConfig,
-}
-
-impl Default for TrainConfig {
-    fn default() -> Self {
-        Self {
-            seed: 1,
-            epochs: 30,
-            epoch_pairs: 16384,
-            batch: 32,
-            lr: 1e-3,
-            lr_gamma: 0.7,
-            lr_step_epochs: 3,
-            clip_norm: 1.0,
-            val_pairs: 2000,
-            max_minutes: None,
-            net: NetConfig::default(),
-            synth: SynthConfig::default(),
-        }
-    }
-}
-
-impl TrainConfig {
-    pub fn validate(&self) -> Result<()> {
-        let bad = |m: &str| Err(ModelError::Train(m.to_string()));
-        if self.seed >= RESERVED_SEED_START {
-            return bad(
-                "training seeds must be < 2^32 (larger seeds are reserved for the test sets)",
-            );
-        }
-        if self.batch == 0 || self.epoch_pairs < self.batch || self.epochs == 0 {
-            return bad("batch, epochs and epoch pairs must be ≥ 1, epoch pairs ≥ batch");
-        }
-        if !(self.lr > 0.0 && self.lr.is_finite() && self.lr_gamma > 0.0 && self.lr_gamma <= 1.0) {
-            return bad("learning rate must be > 0 and γ in (0, 1]");
-        }
-        if self.lr_step_epochs == 0
-            || self.val_pairs == 0
-            || self.val_pairs > Preset::Validation.count()
-        {
-            return bad("lr step must be ≥ 1 epoch; validation pairs in 1..=2000");
-        }
-        Ok(())
-    }
-    pub fn lr_at(&self, epoch: usize) -> f64 {
-        self.lr * self.lr_gamma.powi((epoch / self.lr_step_epochs) as i32)
-    }
-}
-
-/// Where training stands; saved beside every checkpoint.
-#[derive(Clone, Debug, Default, Serialize, Deserialize)]
-pub struct TrainState {
-    /// Epochs completed.
-    pub epoch: usize,
-    pub pairs_seen: u64,
-    pub elapsed_s: f64,
-    pub best_val_accuracy: f64,
-    pub best_epoch: usize,
-}
-
-/// One row of `metrics.csv`.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct EpochMetrics {
-    pub epoch: usize,
-    pub pairs_seen: u64,
-    pub elapsed_s: f64,
-    pub lr: f64,
-    pub train_loss: f64,
-    pub train_accuracy: f64,
-    pub val_loss: f64,
-    pub val_accuracy: f64,
-    pub pairs_per_s: f64,
-}
-
-/// Files of a run folder.
-pub struct RunFiles {
-    pub dir: PathBuf,
-}
-
-impl RunFiles {
-    pub fn checkpoint(&self) -> PathBuf {
-        self.dir.join("checkpoint.rcvg")
-    }
-    pub fn best(&self) -> PathBuf {
-        self.dir.join("best.rcvg")
-    }
-    pub fn state(&self) -> PathBuf {
-        self.dir.join("state.json")
-    }
-    pub fn config(&self) -> PathBuf {
-        self.dir.join("config.json")
-    }
-    pub fn csv(&self) -> PathBuf {
-        self.dir.join("metrics.csv")
-    }
-    pub fn json(&self) -> PathBuf {
-        self.dir.join("metrics.json")
-    }
-}
 
 /// Sum of squared gradients, then scaling: one global norm over all parameters.
 struct SquaredNorm<'a> {
@@ -223,7 +106,7 @@ fn make_batch(gen: &Generator, cfg: &TrainConfig, first: u64) -> Batch {
 }
 
 /// Loss and accuracy of a non-autodiff network on prepared validation pairs.
-fn validate(scorer: &LearnedScorer, prepared: &[Prepared], graspable: &[bool]) -> (f64, f64) {
+fn validation(scorer: &LearnedScorer, prepared: &[Prepared], graspable: &[bool]) -> (f64, f64) {
     let pairs: Vec<(usize, usize)> = (0..graspable.len()).map(|i| (2 * i, 2 * i + 1)).collect();
     let (p, _) = scorer.score_prepared(prepared, &pairs);
     let mut loss = 0.0;
@@ -243,13 +126,33 @@ fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
         .map_err(|e| ModelError::Train(format!("{}: cannot write: {e}", path.display())))
 }
 
-/// Trains into `dir`; with `resume`, continues from `dir/checkpoint.rcvg` and `dir/state.json`.
-/// Returns the metrics of every epoch run by this call.
+/// What training reports while it runs (the caller draws progress; the library prints nothing).
+#[derive(Clone, Debug)]
+pub enum TrainEvent {
+    /// An epoch of `steps` batches begins (`epoch` counts from 1).
+    EpochStart {
+        epoch: usize,
+        epochs: usize,
+        steps: usize,
+    },
+    /// `done` batches of the epoch are finished; running loss and accuracy.
+    Step {
+        done: usize,
+        loss: f64,
+        accuracy: f64,
+    },
+    /// The epoch is validated and checkpointed.
+    EpochEnd(EpochMetrics),
+}
+
+/// Trains into `dir`; with `resume`, continues from `dir/checkpoint.safetensors` and
+/// `dir/state.json`. Returns the metrics of every epoch run by this call.
 pub fn train(
     cfg: &TrainConfig,
     dir: &Path,
     resume: bool,
     summary: serde_json::Value,
+    progress: &mut dyn FnMut(TrainEvent),
 ) -> Result<Vec<EpochMetrics>> {
     cfg.validate()?;
     let files = RunFiles {
@@ -258,7 +161,6 @@ pub fn train(
     fs::create_dir_all(dir)
         .map_err(|e| ModelError::Train(format!("{}: cannot create: {e}", dir.display())))?;
     let device = Device::flex().autodiff();
-    let base = Device::flex();
     let (mut net, mut state, mut history) = if resume {
         let text = fs::read_to_string(files.state()).map_err(|e| {
             ModelError::Train(format!("{}: cannot resume: {e}", files.state().display()))
@@ -266,12 +168,14 @@ pub fn train(
         let state: TrainState = serde_json::from_str(&text).map_err(|e| {
             ModelError::Train(format!("{}: corrupt state: {e}", files.state().display()))
         })?;
-        let (net, header) = weights::load(&files.checkpoint(), &cfg.synth.spec, &device)?;
-        if header.net != cfg.net {
-            return Err(ModelError::Train(
-                "the checkpoint's architecture differs from this run's".into(),
-            ));
+        let (header, tensors) = weights::load(&files.checkpoint())?;
+        if header.net != cfg.net || header.spec != cfg.synth.spec {
+            return Err(ModelError::Train(format!(
+                "{}: the checkpoint's architecture or patch spec differs from this run's",
+                files.checkpoint().display()
+            )));
         }
+        let net = net_from_tensors(&cfg.net, &tensors, &device)?;
         let history: Vec<EpochMetrics> = fs::read_to_string(files.json())
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok())
@@ -304,11 +208,13 @@ pub fn train(
     let loss_fn = BinaryCrossEntropyLossConfig::new()
         .with_logits(true)
         .init(&device);
-    let header = |state: &TrainState| WeightsHeader {
-        net: cfg.net.clone(),
-        spec: cfg.synth.spec,
-        constraints: cfg.synth.constraints,
-        training: serde_json::json!({ "summary": summary, "state": state, "seed": cfg.seed }),
+    let header = |state: &TrainState| {
+        WeightsHeader::new(
+            cfg.net.clone(),
+            cfg.synth.spec,
+            cfg.synth.constraints,
+            serde_json::json!({ "summary": summary, "state": state, "seed": cfg.seed, "synth": cfg.synth }),
+        )
     };
     let started = Instant::now();
     let elapsed0 = state.elapsed_s;
@@ -322,15 +228,11 @@ pub fn train(
             }
         }
         let lr = cfg.lr_at(epoch);
-        let bar = ProgressBar::new(steps as u64);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "epoch {prefix} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}",
-            )
-            .expect("template")
-            .progress_chars("=> "),
-        );
-        bar.set_prefix(format!("{}/{}", epoch + 1, cfg.epochs));
+        progress(TrainEvent::EpochStart {
+            epoch: epoch + 1,
+            epochs: cfg.epochs,
+            steps,
+        });
         let first = epoch as u64 * (steps * cfg.batch) as u64;
         let (tx, rx) = sync_channel::<Batch>(2);
         let producer = {
@@ -377,20 +279,16 @@ pub fn train(
                 .count();
             loss_sum += lv * n as f64;
             seen += n;
-            bar.inc(1);
-            if step % 20 == 0 {
-                bar.set_message(format!(
-                    "loss {:.4} acc {:.3}",
-                    loss_sum / seen as f64,
-                    correct as f64 / seen as f64
-                ));
-            }
+            progress(TrainEvent::Step {
+                done: step + 1,
+                loss: loss_sum / seen as f64,
+                accuracy: correct as f64 / seen as f64,
+            });
         }
         let _ = producer.join();
-        bar.finish_and_clear();
-        let scorer =
-            LearnedScorer::from_net(net.valid(), cfg.net.clone(), cfg.synth.spec, base.clone());
-        let (val_loss, val_acc) = validate(&scorer, &val_prep, &val_truth);
+        let tensors = tensors_of(&net.valid());
+        let scorer = LearnedScorer::from_parts(header(&state), &tensors)?;
+        let (val_loss, val_acc) = validation(&scorer, &val_prep, &val_truth);
         state.epoch = epoch + 1;
         state.pairs_seen += seen as u64;
         state.elapsed_s = elapsed0 + started.elapsed().as_secs_f64();
@@ -405,23 +303,12 @@ pub fn train(
             val_accuracy: val_acc,
             pairs_per_s: seen as f64 / t_epoch.elapsed().as_secs_f64(),
         };
-        eprintln!(
-            "epoch {:3}  lr {:.2e}  train loss {:.4} acc {:.4}  val loss {:.4} acc {:.4}  {:.0} pairs/s  {:.1} min",
-            m.epoch,
-            m.lr,
-            m.train_loss,
-            m.train_accuracy,
-            m.val_loss,
-            m.val_accuracy,
-            m.pairs_per_s,
-            m.elapsed_s / 60.0
-        );
         if val_acc > state.best_val_accuracy {
             state.best_val_accuracy = val_acc;
             state.best_epoch = epoch + 1;
-            weights::save(&net.valid(), &header(&state), &files.best())?;
+            weights::save(&tensors, &header(&state), &files.best())?;
         }
-        weights::save(&net.valid(), &header(&state), &files.checkpoint())?;
+        weights::save(&tensors, &header(&state), &files.checkpoint())?;
         write_json(&files.state(), &state)?;
         let mut csv = fs::OpenOptions::new()
             .append(true)
@@ -442,6 +329,7 @@ pub fn train(
         );
         history.push(m.clone());
         write_json(&files.json(), &history)?;
+        progress(TrainEvent::EpochEnd(m.clone()));
         new_metrics.push(m);
     }
     Ok(new_metrics)

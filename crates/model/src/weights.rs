@@ -1,99 +1,194 @@
-//! The weights file: a JSON header (architecture, patch spec, constraints, training summary)
-//! followed by burn's burnpack bytes. The header is checked before any tensor is touched, so a
-//! file for another architecture or patch spec is refused with a message that says which.
-use crate::network::{Net, NetConfig};
+//! The weights file: safetensors (one `f32` tensor per dense layer, named by its dotted path,
+//! weights `[d_in, d_out]`, biases `[d_out]`) with a JSON header in the safetensors metadata
+//! under `rcvgrasp`: architecture, patch spec, label convention, training provenance.
+//!
+//! Reading needs no deep-learning framework, so inference (`detect`, the library, the Python
+//! package) builds without burn. The header is validated before any tensor is touched, then every
+//! tensor the architecture needs is checked for presence, shape and finite values.
+use crate::config::NetConfig;
 use crate::{ModelError, Result};
-use burn::module::Module;
-use burn::store::ModuleRecord;
-use burn::tensor::Device;
 use rcvgrasp_core::{GraspConstraints, PatchSpec};
+use safetensors::tensor::{Dtype, TensorView};
+use safetensors::SafeTensors;
 use serde::{Deserialize, Serialize};
-use std::fs;
+use std::collections::{BTreeMap, HashMap};
+use std::io::Write;
 use std::path::Path;
 
-const MAGIC: &[u8; 12] = b"RCVGRASP-W1\n";
+/// The header's schema name; a file with another one is refused.
+pub const WEIGHTS_SCHEMA: &str = "rcvgrasp.weights/2";
+/// Metadata key of the JSON header.
+const HEADER_KEY: &str = "rcvgrasp";
+/// What a raw network output means.
+pub const LABEL_CONVENTION: &str =
+    "thesis: logit of P(not graspable); grasp probability = 1 - sigmoid(logit)";
 
+/// Everything a weights file says about itself.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WeightsHeader {
+    pub schema: String,
     pub net: NetConfig,
+    /// The patches the network was trained on: detection cuts exactly these.
     pub spec: PatchSpec,
+    /// The constraints of the training labels (for the thesis labels: what the network learned).
     pub constraints: GraspConstraints,
-    /// Free-form training summary (command, seed, pairs seen, validation accuracy…).
+    pub label_convention: String,
+    /// Free-form training provenance (command, seed, pairs seen, validation accuracy…).
     pub training: serde_json::Value,
 }
 
-fn err(path: &Path, m: impl std::fmt::Display) -> ModelError {
+impl WeightsHeader {
+    pub fn new(
+        net: NetConfig,
+        spec: PatchSpec,
+        constraints: GraspConstraints,
+        training: serde_json::Value,
+    ) -> Self {
+        Self {
+            schema: WEIGHTS_SCHEMA.into(),
+            net,
+            spec,
+            constraints,
+            label_convention: LABEL_CONVENTION.into(),
+            training,
+        }
+    }
+}
+
+/// One `f32` tensor: its shape and row-major values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedTensor {
+    pub shape: Vec<usize>,
+    pub values: Vec<f32>,
+}
+
+/// Tensors by dotted parameter path (`encoder.sa1.layers.0.weight`, …).
+pub type Tensors = BTreeMap<String, NamedTensor>;
+
+fn weights_error(source: &str, message: impl std::fmt::Display) -> ModelError {
     ModelError::Weights {
-        path: path.to_path_buf(),
-        message: m.to_string(),
+        source_name: source.to_string(),
+        message: message.to_string(),
     }
 }
 
-/// Writes `net` with `header` to `path` atomically (temporary file, then rename).
-pub fn save(net: &Net, header: &WeightsHeader, path: &Path) -> Result<()> {
-    let json = serde_json::to_vec(header).expect("header serialises");
-    let body = net
-        .clone()
-        .into_record()
-        .into_bytes()
-        .map_err(|e| err(path, format!("cannot pack weights: {e:?}")))?;
-    let mut bytes = Vec::with_capacity(MAGIC.len() + 8 + json.len() + body.len());
-    bytes.extend_from_slice(MAGIC);
-    bytes.extend_from_slice(&(json.len() as u64).to_le_bytes());
-    bytes.extend_from_slice(&json);
-    bytes.extend_from_slice(&body);
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        fs::create_dir_all(dir).map_err(|e| err(dir, format!("cannot create folder: {e}")))?;
-    }
-    let tmp = path.with_extension("tmp");
-    fs::write(&tmp, &bytes)
-        .and_then(|_| fs::rename(&tmp, path))
-        .map_err(|e| {
-            let _ = fs::remove_file(&tmp);
-            err(path, format!("cannot write weights: {e}"))
+/// Serialises `tensors` with `header` into safetensors bytes.
+pub fn to_bytes(tensors: &Tensors, header: &WeightsHeader) -> Vec<u8> {
+    let raw: Vec<(String, Vec<usize>, Vec<u8>)> = tensors
+        .iter()
+        .map(|(name, t)| {
+            let bytes = t.values.iter().flat_map(|v| v.to_le_bytes()).collect();
+            (name.clone(), t.shape.clone(), bytes)
         })
+        .collect();
+    let views: Vec<(String, TensorView)> = raw
+        .iter()
+        .map(|(name, shape, bytes)| {
+            let view = TensorView::new(Dtype::F32, shape.clone(), bytes).expect("shape fits data");
+            (name.clone(), view)
+        })
+        .collect();
+    let json = serde_json::to_string(header).expect("header serialises");
+    let meta = HashMap::from([(HEADER_KEY.to_string(), json)]);
+    safetensors::serialize(views, &Some(meta)).expect("in-memory serialisation")
 }
 
-/// Reads only the header.
-pub fn read_header(path: &Path) -> Result<(WeightsHeader, Vec<u8>)> {
-    let bytes = fs::read(path).map_err(|e| err(path, format!("cannot read weights file: {e}")))?;
-    if bytes.len() < MAGIC.len() + 8 || &bytes[..MAGIC.len()] != MAGIC {
-        return Err(err(path, "not an rcvgrasp weights file (bad magic bytes)"));
-    }
-    let n = u64::from_le_bytes(bytes[MAGIC.len()..MAGIC.len() + 8].try_into().unwrap()) as usize;
-    let start = MAGIC.len() + 8;
-    if n > bytes.len() - start {
-        return Err(err(
-            path,
-            "weights file is truncated (header runs past the end)",
-        ));
-    }
-    let header: WeightsHeader = serde_json::from_slice(&bytes[start..start + n])
-        .map_err(|e| err(path, format!("corrupt weights header: {e}")))?;
-    Ok((header, bytes[start + n..].to_vec()))
+/// Writes `bytes` through a temporary file in the same folder, then renames it into place.
+fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(dir)?;
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
 }
 
-/// Loads a network, refusing a file whose patch spec differs from `spec`.
-pub fn load(path: &Path, spec: &PatchSpec, device: &Device) -> Result<(Net, WeightsHeader)> {
-    let (header, body) = read_header(path)?;
-    if header.spec != *spec {
-        return Err(err(
-            path,
+/// Writes a weights file atomically (a reader never sees half a file).
+pub fn save(tensors: &Tensors, header: &WeightsHeader, path: &Path) -> Result<()> {
+    write_atomic(path, &to_bytes(tensors, header)).map_err(|e| {
+        weights_error(
+            &path.display().to_string(),
+            format!("cannot write weights: {e}"),
+        )
+    })
+}
+
+/// Reads and validates the header and every tensor the header's architecture needs.
+/// `source` names the bytes in error messages (a path, or `built-in weights`).
+pub fn from_bytes(bytes: &[u8], source: &str) -> Result<(WeightsHeader, Tensors)> {
+    let (_, meta) = SafeTensors::read_metadata(bytes).map_err(|e| {
+        weights_error(
+            source,
+            format!("not a safetensors weights file, or truncated ({e:?})"),
+        )
+    })?;
+    let json = meta
+        .metadata()
+        .as_ref()
+        .and_then(|m| m.get(HEADER_KEY))
+        .ok_or_else(|| weights_error(source, "safetensors file without an rcvgrasp header"))?;
+    let header: WeightsHeader = serde_json::from_str(json)
+        .map_err(|e| weights_error(source, format!("corrupt weights header: {e}")))?;
+    if header.schema != WEIGHTS_SCHEMA {
+        return Err(weights_error(
+            source,
             format!(
-                "weights were trained for patch spec {:?}, this run uses {:?}",
-                header.spec, spec
+                "weights schema `{}`, this build reads `{WEIGHTS_SCHEMA}`",
+                header.schema
             ),
         ));
     }
-    let record = ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(body))
-        .map_err(|e| err(path, format!("corrupt or truncated weights body: {e:?}")))?;
-    let net = Net::new(&header.net, device)
-        .try_load_record(record)
-        .map_err(|e| {
-            err(
-                path,
-                format!("weights do not fit the architecture in the header: {e:?}"),
-            )
-        })?;
-    Ok((net, header))
+    header
+        .spec
+        .validate()
+        .map_err(|e| weights_error(source, format!("bad patch spec in header: {e}")))?;
+    header
+        .net
+        .validate(&header.spec)
+        .map_err(|e| weights_error(source, format!("bad architecture in header: {e}")))?;
+    let file = SafeTensors::deserialize(bytes)
+        .map_err(|e| weights_error(source, format!("corrupt tensor data ({e:?})")))?;
+    let mut tensors = Tensors::new();
+    for (layer, d_in, d_out) in header.net.layers() {
+        for (suffix, shape) in [("weight", vec![d_in, d_out]), ("bias", vec![d_out])] {
+            let name = format!("{layer}.{suffix}");
+            let view = file
+                .tensor(&name)
+                .map_err(|_| weights_error(source, format!("tensor `{name}` is missing")))?;
+            if view.dtype() != Dtype::F32 || view.shape() != shape.as_slice() {
+                return Err(weights_error(
+                    source,
+                    format!(
+                        "tensor `{name}` is {:?} {:?}, the architecture needs F32 {shape:?}",
+                        view.dtype(),
+                        view.shape()
+                    ),
+                ));
+            }
+            let values: Vec<f32> = view
+                .data()
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                .collect();
+            if values.iter().any(|v| !v.is_finite()) {
+                return Err(weights_error(
+                    source,
+                    format!("tensor `{name}` holds a non-finite value"),
+                ));
+            }
+            tensors.insert(name, NamedTensor { shape, values });
+        }
+    }
+    Ok((header, tensors))
+}
+
+/// [`from_bytes`] on a file.
+pub fn load(path: &Path) -> Result<(WeightsHeader, Tensors)> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path)
+        .map_err(|e| weights_error(&name, format!("cannot read weights file: {e}")))?;
+    from_bytes(&bytes, &name)
 }

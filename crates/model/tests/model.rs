@@ -1,66 +1,66 @@
-//! The learned scorer's contract: it learns, it saves and loads exactly, the fast path equals the
-//! slow one, the shipped weights are good, and bad input is refused.
-use burn::tensor::Device;
+//! The learned scorer's contract without burn: it saves and loads exactly, the fast path equals
+//! the slow one, the built-in weights are good, and bad weights files are refused.
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use rcvgrasp_core::scorer::PairScorer;
 use rcvgrasp_core::synth::{Generator, Preset, SynthConfig};
 use rcvgrasp_core::PatchSpec;
-use rcvgrasp_model::train::{train, TrainConfig};
-use rcvgrasp_model::weights::{self, WeightsHeader};
-use rcvgrasp_model::{LearnedScorer, Net, NetConfig};
-use std::path::Path;
+use rcvgrasp_model::weights::{self, NamedTensor, Tensors, WeightsHeader};
+use rcvgrasp_model::{LearnedScorer, NetConfig, ShippedModel};
+use std::path::{Path, PathBuf};
 
-const SHIPPED: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../weights/rcvgrasp-pointnet.rcvg"
-);
+/// Tensors of architecture `cfg` with seeded random values (He-like scale).
+fn random_tensors(cfg: &NetConfig, seed: u64) -> Tensors {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Tensors::new();
+    for (name, d_in, d_out) in cfg.layers() {
+        let s = (2.0 / d_in as f32).sqrt();
+        let w = (0..d_in * d_out).map(|_| rng.gen_range(-s..s)).collect();
+        let b = (0..d_out).map(|_| rng.gen_range(-0.1..0.1)).collect();
+        out.insert(
+            format!("{name}.weight"),
+            NamedTensor {
+                shape: vec![d_in, d_out],
+                values: w,
+            },
+        );
+        out.insert(
+            format!("{name}.bias"),
+            NamedTensor {
+                shape: vec![d_out],
+                values: b,
+            },
+        );
+    }
+    out
+}
 
-fn random_scorer(seed_dir: &Path) -> (LearnedScorer, std::path::PathBuf) {
-    let cfg = NetConfig::default();
-    let net = Net::new(&cfg, &Device::flex());
-    let header = WeightsHeader {
-        net: cfg.clone(),
-        spec: PatchSpec::default(),
-        constraints: Default::default(),
-        training: serde_json::json!({}),
-    };
-    let path = seed_dir.join("w.rcvg");
-    weights::save(&net, &header, &path).unwrap();
-    (
-        LearnedScorer::from_net(net, cfg, PatchSpec::default(), Device::flex()),
-        path,
+fn header(cfg: &NetConfig) -> WeightsHeader {
+    WeightsHeader::new(
+        cfg.clone(),
+        PatchSpec::default(),
+        Default::default(),
+        serde_json::json!({}),
     )
 }
 
-#[test]
-fn a_short_training_run_learns() {
-    let t = tempfile::tempdir().unwrap();
-    let cfg = TrainConfig {
-        epochs: 3,
-        epoch_pairs: 640,
-        val_pairs: 400,
-        lr_step_epochs: 10,
-        ..Default::default()
-    };
-    let m = train(&cfg, t.path(), false, serde_json::json!({})).unwrap();
-    assert_eq!(m.len(), 3);
-    assert!(m[2].train_loss < m[0].train_loss, "{m:?}");
-    assert!(
-        m[2].val_accuracy > 0.75,
-        "validation accuracy {}",
-        m[2].val_accuracy
-    );
-    // Resuming continues where the run stopped.
-    let more = TrainConfig { epochs: 4, ..cfg };
-    let m2 = train(&more, t.path(), true, serde_json::json!({})).unwrap();
-    assert_eq!(m2.len(), 1);
-    assert_eq!(m2[0].epoch, 4);
+/// A scorer with random weights and the file it was saved to.
+fn random_scorer(dir: &Path) -> (LearnedScorer, PathBuf) {
+    let cfg = NetConfig::default();
+    let tensors = random_tensors(&cfg, 3);
+    let path = dir.join("w.safetensors");
+    weights::save(&tensors, &header(&cfg), &path).unwrap();
+    (
+        LearnedScorer::from_parts(header(&cfg), &tensors).unwrap(),
+        path,
+    )
 }
 
 #[test]
 fn save_load_and_batching_do_not_change_scores() {
     let t = tempfile::tempdir().unwrap();
     let (scorer, path) = random_scorer(t.path());
-    let loaded = LearnedScorer::load(&path, &PatchSpec::default()).unwrap();
+    let loaded = LearnedScorer::load(&path).unwrap();
     let samples = Generator::new(SynthConfig::default(), 5)
         .unwrap()
         .samples(0, 12);
@@ -102,8 +102,9 @@ fn encode_once_equals_the_per_pair_path() {
 }
 
 #[test]
-fn shipped_weights_score_the_reference_test_set() {
-    let scorer = LearnedScorer::load(Path::new(SHIPPED), &PatchSpec::default()).unwrap();
+fn built_in_weights_score_the_reference_test_set() {
+    let scorer = LearnedScorer::shipped(ShippedModel::Thesis).unwrap();
+    assert_eq!(*scorer.spec(), PatchSpec::default());
     let p = Preset::ReferenceTest;
     let samples = Generator::new(p.config(), p.seed())
         .unwrap()
@@ -112,55 +113,141 @@ fn shipped_weights_score_the_reference_test_set() {
     assert!(report.accuracy >= 0.97, "{}", report.to_text());
 }
 
+/// The error message of loading `bytes` as a weights file named `name`.
+fn load_error(dir: &Path, name: &str, bytes: &[u8]) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    let e = LearnedScorer::load(&p)
+        .err()
+        .expect("must be refused")
+        .to_string();
+    assert!(e.contains(name), "the message names the file: {e}");
+    e
+}
+
 #[test]
 fn bad_weights_files_are_refused_with_the_file_name() {
     let t = tempfile::tempdir().unwrap();
     let (_, good) = random_scorer(t.path());
-    let spec = PatchSpec::default();
-    let missing = t.path().join("missing.rcvg");
-    assert!(LearnedScorer::load(&missing, &spec)
+    let e = LearnedScorer::load(&t.path().join("missing.safetensors"))
         .err()
         .unwrap()
-        .to_string()
-        .contains("missing.rcvg"));
-    let garbage = t.path().join("garbage.rcvg");
-    std::fs::write(&garbage, b"hello").unwrap();
-    assert!(LearnedScorer::load(&garbage, &spec)
-        .err()
-        .unwrap()
-        .to_string()
-        .contains("magic"));
+        .to_string();
+    assert!(
+        e.contains("missing.safetensors") && e.contains("cannot read"),
+        "{e}"
+    );
+    let e = load_error(t.path(), "garbage.safetensors", b"hello");
+    assert!(e.contains("not a safetensors"), "{e}");
     let bytes = std::fs::read(&good).unwrap();
-    let truncated = t.path().join("truncated.rcvg");
-    std::fs::write(&truncated, &bytes[..bytes.len() - 100]).unwrap();
-    assert!(LearnedScorer::load(&truncated, &spec)
-        .err()
-        .unwrap()
-        .to_string()
-        .contains("truncated.rcvg"));
-    let other = PatchSpec { side: 0.03, ..spec };
-    assert!(LearnedScorer::load(&good, &other)
-        .err()
-        .unwrap()
-        .to_string()
-        .contains("patch spec"));
-    // A header that claims another architecture than the tensors hold.
-    let (mut header, body) = weights::read_header(&good).unwrap();
-    header.net.head = vec![32, 16];
-    let json = serde_json::to_vec(&header).unwrap();
-    let mut forged = b"RCVGRASP-W1\n".to_vec();
-    forged.extend_from_slice(&(json.len() as u64).to_le_bytes());
-    forged.extend_from_slice(&json);
-    forged.extend_from_slice(&body);
-    let wrong = t.path().join("wrong-arch.rcvg");
-    std::fs::write(&wrong, forged).unwrap();
-    assert!(LearnedScorer::load(&wrong, &spec)
-        .err()
-        .unwrap()
-        .to_string()
-        .contains("architecture"));
+    let e = load_error(
+        t.path(),
+        "truncated.safetensors",
+        &bytes[..bytes.len() - 100],
+    );
+    assert!(e.contains("truncated") || e.contains("corrupt"), "{e}");
+    let e = load_error(t.path(), "header-only.safetensors", &bytes[..40]);
+    assert!(e.contains("truncated"), "{e}");
 }
 
+/// Saves `tensors` under a header of `cfg` and returns the load error.
+fn forged_error(dir: &Path, name: &str, cfg: &NetConfig, tensors: &Tensors) -> String {
+    let bytes = weights::to_bytes(tensors, &header(cfg));
+    load_error(dir, name, &bytes)
+}
+
+#[test]
+fn headers_and_tensors_that_do_not_fit_are_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let cfg = NetConfig::default();
+    let good = random_tensors(&cfg, 1);
+    // The header claims another architecture than the tensors hold.
+    let other = NetConfig {
+        head: vec![32, 16],
+        ..cfg.clone()
+    };
+    let e = forged_error(t.path(), "wrong-arch.safetensors", &other, &good);
+    assert!(
+        e.contains("head.first.weight") && e.contains("needs"),
+        "{e}"
+    );
+    // A tensor is missing.
+    let mut missing = good.clone();
+    missing.remove("encoder.sa2.layers.1.bias");
+    let e = forged_error(t.path(), "missing-tensor.safetensors", &cfg, &missing);
+    assert!(
+        e.contains("encoder.sa2.layers.1.bias") && e.contains("missing"),
+        "{e}"
+    );
+    // A non-finite weight.
+    let mut nan = good.clone();
+    nan.get_mut("head.out.weight").unwrap().values[0] = f32::NAN;
+    let e = forged_error(t.path(), "nan.safetensors", &cfg, &nan);
+    assert!(e.contains("non-finite"), "{e}");
+    // Invalid architectures, each with its reason.
+    for (name, bad, needle) in [
+        (
+            "empty-layers.safetensors",
+            NetConfig {
+                sa2: vec![],
+                ..cfg.clone()
+            },
+            "`sa2` is empty",
+        ),
+        (
+            "k1.safetensors",
+            NetConfig {
+                k1: 5000,
+                ..cfg.clone()
+            },
+            "k1 = 5000",
+        ),
+        (
+            "s2.safetensors",
+            NetConfig {
+                s2: 65,
+                ..cfg.clone()
+            },
+            "s2 = 65",
+        ),
+        (
+            "k2.safetensors",
+            NetConfig {
+                k2: 0,
+                ..cfg.clone()
+            },
+            "k2 = 0",
+        ),
+        (
+            "width.safetensors",
+            NetConfig {
+                global: vec![128, 1 << 20],
+                ..cfg.clone()
+            },
+            "width",
+        ),
+    ] {
+        let e = forged_error(t.path(), name, &bad, &good);
+        assert!(e.contains(needle), "{name}: {e}");
+    }
+    // Another schema.
+    let mut h = header(&cfg);
+    h.schema = "rcvgrasp.weights/9".into();
+    let e = load_error(
+        t.path(),
+        "schema.safetensors",
+        &weights::to_bytes(&good, &h),
+    );
+    assert!(e.contains("schema"), "{e}");
+}
+
+#[test]
+fn every_built_in_model_loads() {
+    for m in ShippedModel::ALL {
+        let s = LearnedScorer::shipped(m).unwrap();
+        assert_eq!(s.header().schema, weights::WEIGHTS_SCHEMA, "{}", m.name());
+    }
+}
 #[test]
 fn non_finite_points_are_an_error_not_a_score() {
     let t = tempfile::tempdir().unwrap();
@@ -178,84 +265,6 @@ fn twenty_patches(seed: u64) -> Vec<rcvgrasp_core::Patch> {
         .iter()
         .flat_map(|s| [s.pair.a.clone(), s.pair.b.clone()])
         .collect()
-}
-
-#[test]
-fn fast_net_equals_the_burn_path() {
-    use rcvgrasp_model::batch::{pair_tensor, PatchBatch};
-    use rcvgrasp_model::inference::FastNet;
-    use rcvgrasp_model::preprocess::Prepared;
-    let cfg = NetConfig::default();
-    let device = Device::flex();
-    let net = Net::new(&cfg, &device);
-    let fast = FastNet::from_net(&net, &cfg);
-    let scorer = LearnedScorer::from_net(
-        net.clone(),
-        cfg.clone(),
-        PatchSpec::default(),
-        device.clone(),
-    );
-    let prepared = scorer.prepare(&twenty_patches(7)).unwrap();
-    let n = prepared.len();
-    let pairs: Vec<(usize, usize)> = (0..n)
-        .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-        .collect();
-    let worst = |a: &[f32], b: &[f32]| {
-        assert_eq!(a.len(), b.len());
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0f32, f32::max)
-    };
-    // Features.
-    let refs: Vec<&Prepared> = prepared.iter().collect();
-    let f_burn = net.encode(&PatchBatch::new(&refs, &cfg, &device), &cfg);
-    let f_fast = fast.encode(&prepared);
-    let fb = f_burn.clone().into_data().try_to_vec::<f32>().unwrap();
-    let d = worst(&f_fast, &fb);
-    assert!(d < 1e-4, "features differ by {d}");
-    // Logits of every ordered pair, split head.
-    let terms = net.head_terms(f_burn, &cfg);
-    let idx = |sel: fn(&(usize, usize)) -> usize| {
-        let v: Vec<i64> = pairs.iter().map(|p| sel(p) as i64).collect();
-        burn::tensor::Tensor::<1, burn::tensor::Int>::from_data(
-            burn::tensor::TensorData::new(v, [pairs.len()]),
-            &device,
-        )
-    };
-    let g: Vec<(&Prepared, &Prepared)> = pairs
-        .iter()
-        .map(|&(i, j)| (&prepared[i], &prepared[j]))
-        .collect();
-    let l_burn = net
-        .head_from_terms(
-            &terms,
-            idx(|p| p.0),
-            idx(|p| p.1),
-            pair_tensor(&g, &device),
-            &cfg,
-        )
-        .into_data()
-        .try_to_vec::<f32>()
-        .unwrap();
-    let l_fast = fast.score_logits(&prepared, &pairs);
-    let d = worst(&l_fast, &l_burn);
-    eprintln!("FastNet vs burn: logits differ by at most {d:e}");
-    assert!(d < 1e-4, "logits differ by {d}");
-    // The per-pair (unsplit head) path gives the same logits too.
-    let d = worst(&fast.per_pair_logits(&prepared, &pairs), &l_burn);
-    assert!(d < 1e-4, "per-pair logits differ by {d}");
-    // And the scorer's probabilities on both backends.
-    let (p_fast, _) = scorer.score_prepared(&prepared, &pairs);
-    let (p_burn, _) = scorer.score_prepared_burn(&prepared, &pairs);
-    let d = worst(&p_fast, &p_burn);
-    assert!(d < 1e-5, "probabilities differ by {d}");
-    let sub: Vec<(usize, usize)> = pairs.iter().copied().step_by(7).collect();
-    let d = worst(
-        &scorer.score_per_pair(&prepared, &sub),
-        &scorer.score_per_pair_burn(&prepared, &sub),
-    );
-    assert!(d < 1e-5, "per-pair probabilities differ by {d}");
 }
 
 #[test]

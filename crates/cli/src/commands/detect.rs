@@ -1,5 +1,5 @@
 //! `rcvgrasp detect`: sensor data in, ranked collision-checked grasps out.
-use super::DEFAULT_WEIGHTS;
+use super::{bounds, ScorerArgs};
 use anyhow::{bail, Context};
 use rcvgrasp_core::cloud::io::{
     apply_extrinsic, fuse, load_cloud, load_depth, load_extrinsic, load_intrinsics, LoadOptions,
@@ -11,9 +11,7 @@ use rcvgrasp_core::detect::gripper::Gripper;
 use rcvgrasp_core::detect::output::{graspgroup_npy, markers_ply, write_all, GraspReport};
 use rcvgrasp_core::detect::pipeline::{detect, DetectConfig, Detection, Preprocess};
 use rcvgrasp_core::detect::sampling::Sampling;
-use rcvgrasp_core::scorer::{AnalyticScorer, PairScorer};
 use rcvgrasp_core::{GraspConstraints, PatchSpec};
-use rcvgrasp_model::LearnedScorer;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
@@ -35,30 +33,27 @@ pub struct Args {
     /// Units of the input numbers: m, mm, or auto (mm when the extent is > 5 units, with a warning).
     #[arg(long, default_value = "auto")]
     pub units: String,
-    /// Points sampled from a mesh input.
-    #[arg(long, default_value_t = 100_000)]
+    /// Points sampled from a mesh input (1 000–5 000 000).
+    #[arg(long, default_value_t = 100_000, value_parser = bounds::mesh_samples)]
     pub mesh_samples: usize,
     /// Gripper preset (piper, franka, robotiq-2f85) or a TOML file.
     #[arg(long, default_value = "piper")]
     pub gripper: String,
-    /// Contact centres to sample (thesis: 200 for meshes, 150 on the robot).
-    #[arg(long, default_value_t = 200)]
+    /// Contact centres to sample (thesis: 200 for meshes, 150 on the robot; 2–2 000).
+    #[arg(long, default_value_t = 200, value_parser = bounds::samples)]
     pub samples: usize,
     /// Contact sampling: fps (farthest point) or uniform.
     #[arg(long, default_value = "fps")]
     pub sampling: String,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Pair scorer: model or analytic.
-    #[arg(long, default_value = "model")]
-    pub scorer: String,
-    #[arg(long, default_value = DEFAULT_WEIGHTS)]
-    pub weights: PathBuf,
+    #[command(flatten)]
+    pub scorer: ScorerArgs,
     /// Grasp-probability threshold.
     #[arg(long, default_value_t = 0.5)]
     pub threshold: f32,
-    /// Grasps to output.
-    #[arg(long, default_value_t = 10)]
+    /// Grasps to output (1–1 000).
+    #[arg(long, default_value_t = 10, value_parser = bounds::top)]
     pub top: usize,
     /// Score all ordered pairs (thesis protocol), not only the ones the gripper can span.
     #[arg(long)]
@@ -146,9 +141,6 @@ pub fn load_inputs(a: &Args) -> anyhow::Result<PointCloud> {
 }
 
 pub fn config(a: &Args) -> anyhow::Result<DetectConfig> {
-    if a.samples < 2 {
-        bail!("--samples must be at least 2, got {}", a.samples);
-    }
     if !(0.0..=1.0).contains(&a.threshold) {
         bail!("--threshold must be in [0, 1], got {}", a.threshold);
     }
@@ -189,14 +181,6 @@ pub fn config(a: &Args) -> anyhow::Result<DetectConfig> {
         top_k: a.top,
         all_pairs: a.all_pairs,
         ..Default::default()
-    })
-}
-
-pub fn scorer(name: &str, weights: &Path, spec: &PatchSpec) -> anyhow::Result<Box<dyn PairScorer>> {
-    Ok(match name {
-        "analytic" => Box::new(AnalyticScorer::new(*spec, GraspConstraints::default())),
-        "model" => Box::new(LearnedScorer::load(weights, spec)?),
-        other => bail!("unknown --scorer `{other}` (model, analytic)"),
     })
 }
 
@@ -252,10 +236,12 @@ pub fn picture(d: &Detection, gripper: &Gripper, path: &Path) -> anyhow::Result<
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let spec = PatchSpec::default();
     let gripper = Gripper::load(&a.gripper)?;
     let cfg = config(&a)?;
-    let scorer = scorer(&a.scorer, &a.weights, &spec)?;
+    let scorer = a
+        .scorer
+        .build(PatchSpec::default(), GraspConstraints::default())?;
+    let spec = scorer.patch_spec();
     let cloud = load_inputs(&a)?;
     let d = detect(cloud, &spec, &gripper, scorer.as_ref(), &cfg).with_context(|| {
         format!(

@@ -1,23 +1,17 @@
 //! `rcvgrasp eval`: accuracy report of a scorer on a labelled data set.
-use super::{ConstraintArgs, DEFAULT_WEIGHTS};
+use super::{ConstraintArgs, ScorerArgs};
 use anyhow::bail;
 use rcvgrasp_core::dataset::read_dataset;
 use rcvgrasp_core::eval::evaluate;
-use rcvgrasp_core::scorer::{AnalyticScorer, PairScorer};
-use rcvgrasp_model::LearnedScorer;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Which scorer: `analytic` or `model`.
-    #[arg(long)]
-    pub scorer: String,
+    #[command(flatten)]
+    pub scorer: ScorerArgs,
     /// A folder written by `rcvgrasp synth`.
     #[arg(long)]
     pub data: PathBuf,
-    /// Weights file for `--scorer model`.
-    #[arg(long, default_value = DEFAULT_WEIGHTS)]
-    pub weights: PathBuf,
     /// Decision threshold on the grasp probability.
     #[arg(long, default_value_t = 0.5)]
     pub threshold: f32,
@@ -32,16 +26,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if !(0.0..=1.0).contains(&a.threshold) {
         bail!("--threshold must be in [0, 1], got {}", a.threshold);
     }
-    if !["analytic", "model"].contains(&a.scorer.as_str()) {
-        bail!("unknown scorer `{}` (known: analytic, model)", a.scorer);
-    }
     let (manifest, samples) = read_dataset(&a.data)?;
     let spec = manifest.config.spec;
-    let scorer: Box<dyn PairScorer> = match a.scorer.as_str() {
-        "analytic" => Box::new(AnalyticScorer::new(spec, a.constraints.constraints()?)),
-        "model" => Box::new(LearnedScorer::load(&a.weights, &spec)?),
-        other => bail!("unknown scorer `{other}` (known: analytic, model)"),
-    };
+    let scorer = a.scorer.build(spec, a.constraints.constraints()?)?;
+    if scorer.patch_spec() != spec {
+        bail!(
+            "{}: the pairs have patches {:?}, the scorer was trained on {:?}",
+            a.data.display(),
+            spec,
+            scorer.patch_spec()
+        );
+    }
     let report = evaluate(scorer.as_ref(), &samples, a.threshold)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

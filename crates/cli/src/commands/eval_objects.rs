@@ -2,7 +2,7 @@
 //! model, the analytic scorer and the antipodal sampler, each on mesh-sampled and rendered two-view
 //! clouds — plus ACRONYM agreement; writes `report.md`, `report.json` and PNG figures. The measuring
 //! lives in `rcvgrasp_core::evaluation`; this file orchestrates and writes files.
-use super::{progress_bar, DEFAULT_WEIGHTS};
+use super::{progress_bar, ModelArgs};
 use crate::plots::{cloud_picture, grouped_bars, histograms, line_panels, Series};
 use anyhow::{bail, Context};
 use plotters::style::RGBColor;
@@ -20,7 +20,6 @@ use rcvgrasp_core::mesh::TriMesh;
 use rcvgrasp_core::objects::load_acronym_npy;
 use rcvgrasp_core::scorer::{AnalyticScorer, PairScorer};
 use rcvgrasp_core::{GraspConstraints, PatchSpec};
-use rcvgrasp_model::LearnedScorer;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -45,16 +44,16 @@ pub struct Args {
     /// Output folder for report.md, report.json and the PNGs (created if missing).
     #[arg(long)]
     pub out: PathBuf,
-    #[arg(long, default_value = DEFAULT_WEIGHTS)]
-    pub weights: PathBuf,
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Gripper preset (piper, franka, robotiq-2f85) or a TOML file.
     #[arg(long, default_value = "piper")]
     pub gripper: String,
-    /// Contact centres per cloud (thesis: 200); all ordered pairs are scored.
-    #[arg(long, default_value_t = 200)]
+    /// Contact centres per cloud (thesis: 200; 2–2 000).
+    #[arg(long, default_value_t = 200, value_parser = super::bounds::samples)]
     pub samples: usize,
-    /// Points sampled from each mesh for the mesh cloud.
-    #[arg(long, default_value_t = 100_000)]
+    /// Points sampled from each mesh for the mesh cloud (1 000–5 000 000).
+    #[arg(long, default_value_t = 100_000, value_parser = super::bounds::mesh_samples)]
     pub mesh_points: usize,
     /// ACRONYM folder (Mug_scaled_metres.ply, Mug_grasps_{transforms,success}.npy); by default
     /// the development data's, when it exists.
@@ -621,15 +620,6 @@ fn markdown(rep: &EvalReport) -> String {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let started = Instant::now();
-    if a.samples < 2 {
-        bail!("--samples must be at least 2, got {}", a.samples);
-    }
-    if a.mesh_points < 1000 {
-        bail!(
-            "--mesh-points must be at least 1000 (a 20 mm patch needs a dense cloud), got {}",
-            a.mesh_points
-        );
-    }
     // An explicit ACRONYM folder is checked before the long per-object loop, not after it.
     if let Some(dir) = &a.acronym {
         for f in ACRONYM_FILES {
@@ -642,10 +632,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if meshes.is_empty() {
         bail!("no .ply/.obj/.stl files under {}", a.meshes.display());
     }
-    let spec = PatchSpec::default();
     let gripper = Gripper::load(&a.gripper)?;
-    let model = LearnedScorer::load(&a.weights, &spec)
-        .with_context(|| format!("loading the model weights {}", a.weights.display()))?;
+    let model = a.model.load()?;
+    let spec = *model.spec();
     let analytic = AnalyticScorer::new(spec, GraspConstraints::default());
     let mut cfg = ProtocolConfig::default();
     cfg.detect.samples = a.samples;
@@ -718,7 +707,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         schema: REPORT_SCHEMA,
         protocol: {
             let mut notes = protocol_notes(&cfg, mesh_points, &sensor, &gripper);
-            notes.insert(0, format!("Model weights: `{}`.", a.weights.display()));
+            notes.insert(0, format!("Model weights: {}.", a.model.describe()));
             notes
         },
         means: means(&objects),

@@ -1,3 +1,4 @@
+pub mod bounds;
 pub mod detect;
 pub mod eval;
 pub mod eval_objects;
@@ -6,7 +7,10 @@ pub mod render;
 pub mod synth;
 pub mod train;
 
-use rcvgrasp_core::GraspConstraints;
+use rcvgrasp_core::scorer::{AnalyticScorer, PairScorer};
+use rcvgrasp_core::{GraspConstraints, PatchSpec};
+use rcvgrasp_model::{LearnedScorer, ShippedModel};
+use std::path::PathBuf;
 
 /// Grasp-constraint flags shared by the commands that generate or judge pairs.
 #[derive(clap::Args, Clone, Debug)]
@@ -38,8 +42,82 @@ impl ConstraintArgs {
     }
 }
 
-/// The shipped weights, relative to the repository root.
-pub const DEFAULT_WEIGHTS: &str = "weights/rcvgrasp-pointnet.rcvg";
+/// Which pair scorer a command uses.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScorerKind {
+    /// The learned siamese PointNet++.
+    Model,
+    /// The rule-based classifier (the thesis' constraints measured on the points).
+    Analytic,
+}
+
+/// Built-in weights (`--weights FILE` overrides).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelChoice {
+    /// The thesis reproduction (thesis constraint labels).
+    Thesis,
+}
+
+impl ModelChoice {
+    fn shipped(self) -> ShippedModel {
+        match self {
+            ModelChoice::Thesis => ShippedModel::Thesis,
+        }
+    }
+}
+
+/// Which learned weights to use.
+#[derive(clap::Args, Clone, Debug)]
+pub struct ModelArgs {
+    /// Built-in weights of the learned scorer.
+    #[arg(long, value_enum, default_value_t = ModelChoice::Thesis)]
+    pub model: ModelChoice,
+    /// A weights file (.safetensors) instead of the built-in weights.
+    #[arg(long)]
+    pub weights: Option<PathBuf>,
+}
+
+impl ModelArgs {
+    pub fn load(&self) -> anyhow::Result<LearnedScorer> {
+        Ok(match &self.weights {
+            Some(path) => LearnedScorer::load(path)?,
+            None => LearnedScorer::shipped(self.model.shipped())?,
+        })
+    }
+
+    /// Where the weights came from, for reports.
+    pub fn describe(&self) -> String {
+        match &self.weights {
+            Some(path) => format!("file `{}`", path.display()),
+            None => format!("built-in `{}`", self.model.shipped().name()),
+        }
+    }
+}
+
+/// Scorer flags shared by `detect` and `eval`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct ScorerArgs {
+    /// Pair scorer.
+    #[arg(long, value_enum, default_value_t = ScorerKind::Model)]
+    pub scorer: ScorerKind,
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+impl ScorerArgs {
+    /// The one scorer factory. The analytic scorer judges patches of `spec` with `constraints`;
+    /// the learned one brings the patch spec it was trained on.
+    pub fn build(
+        &self,
+        spec: PatchSpec,
+        constraints: GraspConstraints,
+    ) -> anyhow::Result<Box<dyn PairScorer>> {
+        Ok(match self.scorer {
+            ScorerKind::Analytic => Box::new(AnalyticScorer::new(spec, constraints)),
+            ScorerKind::Model => Box::new(self.model.load()?),
+        })
+    }
+}
 
 /// A progress bar with the house style.
 pub fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {

@@ -1,7 +1,7 @@
 //! `rcvgrasp plot-training RUN`: loss and accuracy curves of a training run as a PNG.
 use crate::plots::line_panels;
 use anyhow::Context;
-use rcvgrasp_model::train::{EpochMetrics, RunFiles};
+use rcvgrasp_model::run::{EpochMetrics, RunFiles};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]

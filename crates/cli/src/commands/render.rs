@@ -20,7 +20,7 @@ pub struct Args {
     #[arg(long)]
     pub out: PathBuf,
     /// 2: the thesis' opposing pair (front/back, 15° up); other N: a ring around the object.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = super::bounds::views)]
     pub views: usize,
     /// Camera distance from the bounding-box centre (m).
     #[arg(long, default_value_t = 0.5)]
@@ -28,9 +28,11 @@ pub struct Args {
     /// Elevation of a ring of N ≠ 2 views (degrees).
     #[arg(long, default_value_t = 15.0)]
     pub elevation_deg: f32,
-    #[arg(long, default_value_t = 640)]
+    /// Image width in pixels (16–8 192).
+    #[arg(long, default_value_t = 640, value_parser = super::bounds::image_side)]
     pub width: usize,
-    #[arg(long, default_value_t = 480)]
+    /// Image height in pixels (16–8 192).
+    #[arg(long, default_value_t = 480, value_parser = super::bounds::image_side)]
     pub height: usize,
     #[arg(long, default_value_t = 615.0)]
     pub fx: f32,
@@ -63,9 +65,6 @@ pub struct Args {
 
 /// The sensor the flags describe.
 pub fn setup(a: &Args) -> anyhow::Result<SensorSetup> {
-    if a.width == 0 || a.height == 0 {
-        bail!("--width and --height must be positive");
-    }
     let mm = |v: f32, name: &str| -> anyhow::Result<f32> {
         if !(v.is_finite() && v >= 0.0) {
             bail!("--{name} must be a number ≥ 0, got {v}");

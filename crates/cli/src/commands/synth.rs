@@ -11,8 +11,9 @@ pub struct Args {
     #[arg(long)]
     pub out: PathBuf,
     /// Number of pairs (even numbers give exact 50/50 classes).
-    #[arg(long, required_unless_present = "preset", conflicts_with = "preset")]
-    pub count: Option<i64>,
+    /// 1–1 000 000.
+    #[arg(long, required_unless_present = "preset", conflicts_with = "preset", value_parser = super::bounds::pair_count)]
+    pub count: Option<usize>,
     /// Seed (< 2^32; larger seeds are reserved for the fixed test sets).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -39,9 +40,6 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
         None => {
             let count = a.count.expect("clap requires count without preset");
-            if count <= 0 {
-                bail!("--count must be a positive number of pairs, got {count}");
-            }
             if a.seed >= rcvgrasp_core::synth::RESERVED_SEED_START {
                 bail!("--seed must be < 2^32 (larger seeds are reserved for the fixed test sets)");
             }
@@ -57,7 +55,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             } else {
                 cfg.augment.widened(a.widen)
             };
-            (cfg, a.seed, count as usize)
+            (cfg, a.seed, count)
         }
     };
     let gen = Generator::new(config, seed)?;

@@ -1,6 +1,10 @@
 //! `rcvgrasp train`: train the learned scorer; `--resume` continues a run folder.
+#[cfg(feature = "train")]
 use anyhow::Context;
-use rcvgrasp_model::train::{train, TrainConfig};
+#[cfg(feature = "train")]
+use rcvgrasp_model::run::{RunFiles, TrainConfig};
+#[cfg(feature = "train")]
+use rcvgrasp_model::train::{train, TrainEvent};
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
@@ -33,6 +37,52 @@ pub struct Args {
     pub max_minutes: Option<f64>,
 }
 
+#[cfg(not(feature = "train"))]
+pub fn run(_: Args) -> anyhow::Result<()> {
+    anyhow::bail!(
+        "this rcvgrasp was built without training support (burn); rebuild it with \
+         `cargo install --path crates/cli --features train`"
+    )
+}
+
+/// Draws an epoch's progress bar and prints one line per finished epoch.
+#[cfg(feature = "train")]
+fn report_progress(bar: &mut Option<indicatif::ProgressBar>, event: TrainEvent) {
+    match event {
+        TrainEvent::EpochStart {
+            epoch,
+            epochs,
+            steps,
+        } => {
+            let b = super::progress_bar(steps as u64, &format!("epoch {epoch}/{epochs}"));
+            *bar = Some(b);
+        }
+        TrainEvent::Step {
+            done,
+            loss,
+            accuracy,
+        } => {
+            if let Some(b) = bar {
+                b.set_position(done as u64);
+                if done % 20 == 0 {
+                    b.set_message(format!("loss {loss:.4} acc {accuracy:.3}"));
+                }
+            }
+        }
+        TrainEvent::EpochEnd(m) => {
+            if let Some(b) = bar.take() {
+                b.finish_and_clear();
+            }
+            eprintln!(
+                "epoch {:3}  lr {:.2e}  train loss {:.4} acc {:.4}  val loss {:.4} acc {:.4}  {:.0} pairs/s  {:.1} min",
+                m.epoch, m.lr, m.train_loss, m.train_accuracy, m.val_loss, m.val_accuracy,
+                m.pairs_per_s, m.elapsed_s / 60.0
+            );
+        }
+    }
+}
+
+#[cfg(feature = "train")]
 pub fn run(a: Args) -> anyhow::Result<()> {
     let cfg = if a.resume {
         let p = a.out.join("config.json");
@@ -59,7 +109,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     let command: Vec<String> = std::env::args().collect();
     let summary = serde_json::json!({ "command": command.join(" ") });
-    let metrics = train(&cfg, &a.out, a.resume, summary)?;
+    let mut bar = None;
+    let metrics = train(&cfg, &a.out, a.resume, summary, &mut |e| {
+        report_progress(&mut bar, e)
+    })?;
     let png = a.out.join("curves.png");
     super::plot_training::plot(&a.out, &png)?;
     eprintln!("wrote {}", png.display());
@@ -68,7 +121,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             "done: epoch {} val accuracy {:.4}; best weights in {}",
             m.epoch,
             m.val_accuracy,
-            a.out.join("best.rcvg").display()
+            RunFiles { dir: a.out.clone() }.best().display()
         );
     }
     Ok(())

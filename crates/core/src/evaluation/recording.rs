@@ -30,6 +30,10 @@ impl PairScorer for RecordingScorer<'_> {
         self.inner.name()
     }
 
+    fn patch_spec(&self) -> crate::patch::PatchSpec {
+        self.inner.patch_spec()
+    }
+
     fn score_candidates(&self, patches: &[Patch], pairs: &[(usize, usize)]) -> Result<Vec<f32>> {
         let s = self.inner.score_candidates(patches, pairs)?;
         self.scores

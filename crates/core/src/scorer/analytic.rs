@@ -44,6 +44,9 @@ impl PairScorer for AnalyticScorer {
     fn name(&self) -> &str {
         "analytic"
     }
+    fn patch_spec(&self) -> PatchSpec {
+        self.spec
+    }
 
     fn score_candidates(&self, patches: &[Patch], pairs: &[(usize, usize)]) -> Result<Vec<f32>> {
         for p in patches {

@@ -3,13 +3,17 @@ mod analytic;
 
 pub use analytic::AnalyticScorer;
 
-use crate::patch::{Patch, PatchPair};
+use crate::patch::{Patch, PatchPair, PatchSpec};
 use crate::Result;
 
 /// Scores candidate pairs of patches. Scores are grasp probabilities: higher is more graspable,
 /// 0.5 the decision threshold (whatever label convention the implementation uses inside).
 pub trait PairScorer: Sync {
     fn name(&self) -> &str;
+
+    /// The patches this scorer judges: the pipeline cuts exactly these (a learned scorer reports
+    /// the spec it was trained on, so a mismatch cannot happen).
+    fn patch_spec(&self) -> PatchSpec;
 
     /// Scores `pairs` of indices into `patches`, all patches in one frame. Implementations may
     /// look at each patch once, however many pairs it is in.
