@@ -88,3 +88,17 @@ pub fn angle_deg(a: P3, b: P3) -> f32 {
     let c = dot(normalize(a), normalize(b)).clamp(-1.0, 1.0);
     c.acos().to_degrees()
 }
+
+/// Axis-aligned bounds `(min, max)` of the finite points; `None` when there are none.
+pub fn bounds(points: &[P3]) -> Option<(P3, P3)> {
+    let mut it = points.iter().filter(|p| p.iter().all(|v| v.is_finite()));
+    let first = *it.next()?;
+    let (mut lo, mut hi) = (first, first);
+    for p in it {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    Some((lo, hi))
+}

@@ -4,6 +4,7 @@
 //! a [`scorer::PairScorer`] judges pairs, and [`eval`] turns judgements into a report.
 //! Every length is in metres.
 
+pub mod camera;
 pub mod cloud;
 pub mod constraints;
 pub mod dataset;
@@ -12,6 +13,7 @@ pub mod error;
 pub mod eval;
 pub mod evaluation;
 pub mod geometry;
+pub mod io_util;
 pub mod mesh;
 pub mod objects;
 pub mod patch;
