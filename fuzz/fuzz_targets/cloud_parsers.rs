@@ -2,7 +2,7 @@
 //! The first byte picks the format. A parser may refuse the input; it must never panic.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use rcvgrasp_core::cloud::io::{load_cloud, load_depth, parse_intrinsics, LoadOptions};
+use rcvgrasp_core::cloud::io::{load_cloud, load_depth, parse_intrinsics, Intrinsics, LoadOptions};
 
 const EXTENSIONS: [&str; 6] = ["ply", "pcd", "npy", "obj", "stl", "png"];
 
@@ -14,7 +14,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     let opts = LoadOptions { mesh_samples: 200, ..Default::default() };
-    let k = [[500.0, 0.0, 320.0], [0.0, 500.0, 240.0], [0.0, 0.0, 1.0]];
+    let k = Intrinsics::new(500.0, 500.0, 320.0, 240.0);
     match ext {
         "png" => {
             let _ = load_depth(&path, k);
