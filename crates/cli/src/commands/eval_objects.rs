@@ -107,13 +107,7 @@ fn thin(points: &[P3], n: usize) -> Vec<P3> {
 /// Look along the mesh's thinnest bounding-box axis (flat tools from above, boxes from the side),
 /// with the longest remaining axis up.
 fn picture_view(mesh: &TriMesh) -> (P3, P3) {
-    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
-    for v in &mesh.vertices {
-        for k in 0..3 {
-            lo[k] = lo[k].min(v[k]);
-            hi[k] = hi[k].max(v[k]);
-        }
-    }
+    let (lo, hi) = mesh.bounds().unwrap_or_default();
     let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| ext[a].total_cmp(&ext[b]));

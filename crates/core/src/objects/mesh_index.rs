@@ -29,35 +29,12 @@ pub struct MeshIndex {
 }
 
 impl MeshIndex {
-    /// Validates `mesh` (at least one triangle, finite vertices, indices in range) and builds the BVH.
+    /// Validates `mesh` ([`TriMesh::validate`]: vertices and triangles present, finite vertices,
+    /// indices in range) and builds the BVH.
     pub fn new(mesh: &TriMesh) -> Result<Self> {
-        if mesh.triangles.is_empty() {
-            return Err(CoreError::Input("mesh has no triangles".into()));
-        }
-        if let Some(i) = mesh
-            .vertices
-            .iter()
-            .position(|v| v.iter().any(|c| !c.is_finite()))
-        {
-            return Err(CoreError::Input(format!("mesh vertex {i} is not finite")));
-        }
-        let n = mesh.vertices.len();
-        if let Some(t) = mesh
-            .triangles
-            .iter()
-            .position(|t| t.iter().any(|&i| i as usize >= n))
-        {
-            return Err(CoreError::Input(format!(
-                "mesh triangle {t} indexes a vertex beyond the {n} vertices"
-            )));
-        }
-        let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-        for v in &mesh.vertices {
-            for k in 0..3 {
-                lo[k] = lo[k].min(v[k]);
-                hi[k] = hi[k].max(v[k]);
-            }
-        }
+        mesh.validate()
+            .map_err(|problem| CoreError::Input(problem.to_string()))?;
+        let (lo, hi) = mesh.bounds().expect("a valid mesh has vertices");
         let vertices = mesh
             .vertices
             .iter()

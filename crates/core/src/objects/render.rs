@@ -1,11 +1,13 @@
 //! Depth images of a mesh by ray casting, a depth-sensor noise model, and the camera rigs the
 //! thesis uses (two opposing views, or a ring), so clouds can be simulated from object meshes.
 //!
-//! Conventions: pinhole camera with intrinsics `k` (pixel `(u, v)` has its centre at integer
-//! coordinates, OpenCV-style), camera looks along +z with x right and y down; `pose` is the
-//! camera-to-world transform, row-major (`pose[r][c]`, translation in column 3). Depth is the
-//! camera-frame z in metres, 0 where nothing is hit, images are row-major (`v * width + u`).
+//! Conventions: pinhole camera with intrinsics `k` (the [`crate::camera`] model: pixel `(u, v)`
+//! has its centre at integer coordinates, OpenCV-style), camera looks along +z with x right and y
+//! down; `pose` is the camera-to-world transform, row-major (`pose[r][c]`, translation in column
+//! 3). Depth is the camera-frame z in metres, 0 where nothing is hit, images are row-major
+//! (`v * width + u`).
 use super::mesh_index::MeshIndex;
+use crate::camera::Intrinsics;
 use crate::cloud::PointCloud;
 use crate::error::{CoreError, Result};
 use crate::geometry::{add, angle_deg, cross, dot, norm, normalize, scale, sub, P3};
@@ -52,12 +54,8 @@ impl Camera {
         {
             return bad("image is larger than 64 Mpixel");
         }
-        let k = &self.k;
-        if k.iter().flatten().any(|v| !v.is_finite()) || !(k[0][0] > 0.0 && k[1][1] > 0.0) {
-            return bad("intrinsics must be finite with positive focal lengths");
-        }
-        if k[1][0] != 0.0 || k[2][0] != 0.0 || k[2][1] != 0.0 || k[2][2] != 1.0 {
-            return bad("intrinsics must be upper triangular with k[2][2] = 1");
+        if let Err(m) = Intrinsics::from_matrix(&self.k) {
+            return bad(&m);
         }
         if self.pose.iter().flatten().any(|v| !v.is_finite()) {
             return bad("pose is not finite");
@@ -76,12 +74,9 @@ impl Camera {
         Ok(())
     }
 
-    /// Ray direction in the camera frame with z = 1, so the ray parameter equals depth.
-    fn pixel_dir_cam(&self, u: f32, v: f32) -> P3 {
-        let k = &self.k;
-        let y = (v - k[1][2]) / k[1][1];
-        let x = (u - k[0][2] - k[0][1] * y) / k[0][0];
-        [x, y, 1.0]
+    /// The pinhole model of `k` (valid once [`Camera::validate`] passed).
+    pub fn intrinsics(&self) -> Intrinsics {
+        Intrinsics::from_matrix_unchecked(&self.k)
     }
 
     fn cam_to_world_dir(&self, d: P3) -> P3 {
@@ -94,7 +89,7 @@ impl Camera {
 
 /// Intrinsics matrix from focal lengths and principal point.
 pub fn intrinsics(fx: f32, fy: f32, cx: f32, cy: f32) -> [[f32; 3]; 3] {
-    [[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]]
+    Intrinsics::new(fx, fy, cx, cy).matrix()
 }
 
 /// Camera-to-world pose at `eye` looking at `target`, with image "up" (−y) toward `up`. When
@@ -212,12 +207,14 @@ pub fn render_depth_noisy_indexed(
 fn cast_all(index: &MeshIndex, cam: &Camera) -> Result<Vec<(f32, f32)>> {
     cam.validate()?;
     let eye = cam.centre();
+    let k = cam.intrinsics();
     let mut out = vec![(0.0f32, 0.0f32); cam.width * cam.height];
     out.par_chunks_mut(cam.width)
         .enumerate()
         .for_each(|(v, row)| {
             for (u, px) in row.iter_mut().enumerate() {
-                let dir = cam.cam_to_world_dir(cam.pixel_dir_cam(u as f32, v as f32));
+                // Camera-frame ray with z = 1, so the ray parameter equals depth.
+                let dir = cam.cam_to_world_dir(k.ray(u as f32, v as f32));
                 if let Some(h) = index.ray(eye, dir, f32::MAX) {
                     *px = (h.t, angle_deg(h.normal, scale(dir, -1.0)));
                 }
@@ -239,16 +236,14 @@ pub fn depth_to_world_cloud(depth: &[f32], camera: &Camera) -> Result<PointCloud
         )));
     }
     let eye = camera.centre();
+    let k = camera.intrinsics();
     let points = depth
         .iter()
         .enumerate()
         .filter(|(_, &z)| z.is_finite() && z > 0.0)
         .map(|(i, &z)| {
             let (u, v) = ((i % camera.width) as f32, (i / camera.width) as f32);
-            add(
-                eye,
-                camera.cam_to_world_dir(scale(camera.pixel_dir_cam(u, v), z)),
-            )
+            add(eye, camera.cam_to_world_dir(k.backproject(u, v, z)))
         })
         .collect();
     Ok(PointCloud {
@@ -258,9 +253,11 @@ pub fn depth_to_world_cloud(depth: &[f32], camera: &Camera) -> Result<PointCloud
     })
 }
 
-/// Centre of the mesh's axis-aligned bounding box.
+/// Centre of the mesh's axis-aligned bounding box (the mesh must be valid).
 fn bbox_centre(mesh: &TriMesh) -> Result<P3> {
-    let (lo, hi) = MeshIndex::new(mesh)?.bounds();
+    mesh.validate()
+        .map_err(|problem| CoreError::Input(problem.to_string()))?;
+    let (lo, hi) = mesh.bounds().expect("a valid mesh has vertices");
     Ok(scale(add(lo, hi), 0.5))
 }
 
