@@ -95,13 +95,10 @@ pub struct Args {
     pub timings: bool,
 }
 
-fn units(s: &str) -> anyhow::Result<Units> {
-    Ok(match s {
-        "m" => Units::Metres,
-        "mm" => Units::Millimetres,
-        "auto" => Units::Auto,
-        other => bail!("unknown --units `{other}` (m, mm, auto)"),
-    })
+/// The `--units` flag: m, mm or auto.
+pub fn units(s: &str) -> anyhow::Result<Units> {
+    s.parse()
+        .map_err(|_| anyhow::anyhow!("unknown --units `{s}` (m, mm, auto)"))
 }
 
 /// Loads and fuses every input in the first input's (or the extrinsics' target) frame.

@@ -3,7 +3,7 @@
 //! `depth_K.npy` (float32 metres, H×W, 0 = no reading), `K.txt`, `extrinsic_K.txt` (camera → mesh
 //! frame) and the fused cloud `fused.ply`.
 use anyhow::{bail, Context};
-use rcvgrasp_core::cloud::io::{load_mesh, Units};
+use rcvgrasp_core::cloud::io::{encode_npy_f32, encode_ply_ascii, load_mesh};
 use rcvgrasp_core::detect::output::write_all;
 use rcvgrasp_core::evaluation::SensorSetup;
 use rcvgrasp_core::objects::render::{depth_to_world_cloud, render_depth_noisy_indexed};
@@ -92,24 +92,6 @@ pub fn setup(a: &Args) -> anyhow::Result<SensorSetup> {
     })
 }
 
-/// NumPy v1 `.npy` of a row-major float32 `h × w` image (written by hand: the CLI needs no npy crate).
-fn npy_f32(values: &[f32], h: usize, w: usize) -> Vec<u8> {
-    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({h}, {w}), }}");
-    // Magic (6) + version (2) + length (2) + header + '\n' must be a multiple of 64.
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut out = Vec::with_capacity(10 + header.len() + 4 * values.len());
-    out.extend_from_slice(b"\x93NUMPY\x01\x00");
-    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    out.extend_from_slice(header.as_bytes());
-    for v in values {
-        out.extend_from_slice(&v.to_le_bytes());
-    }
-    out
-}
-
 /// Rows of numbers, one line each (shortest round-trip formatting).
 fn matrix_text<const C: usize>(rows: &[[f32; C]]) -> Vec<u8> {
     let mut s = String::new();
@@ -120,25 +102,8 @@ fn matrix_text<const C: usize>(rows: &[[f32; C]]) -> Vec<u8> {
     s.into_bytes()
 }
 
-/// ASCII PLY of points only.
-pub fn points_ply(points: &[[f32; 3]]) -> Vec<u8> {
-    let mut s = format!(
-        "ply\nformat ascii 1.0\ncomment rcvgrasp render: fused views, mesh frame, metres\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
-        points.len()
-    );
-    for p in points {
-        let _ = writeln!(s, "{} {} {}", p[0], p[1], p[2]);
-    }
-    s.into_bytes()
-}
-
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let units = match a.units.as_str() {
-        "m" => Units::Metres,
-        "mm" => Units::Millimetres,
-        "auto" => Units::Auto,
-        other => bail!("unknown --units `{other}` (m, mm, auto)"),
-    };
+    let units = super::detect::units(&a.units)?;
     let setup = setup(&a)?;
     let mesh = load_mesh(&a.mesh, units)?;
     let cams = setup.cameras(&mesh, a.views)?;
@@ -161,7 +126,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
         files.push((
             a.out.join(format!("depth_{i}.npy")),
-            npy_f32(&depth, cam.height, cam.width),
+            encode_npy_f32(&[cam.height, cam.width], &depth),
         ));
         files.push((
             a.out.join(format!("extrinsic_{i}.txt")),
@@ -174,7 +139,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             a.distance
         );
     }
-    files.push((a.out.join("fused.ply"), points_ply(&fused)));
+    let comment = "rcvgrasp render: fused views, mesh frame, metres";
+    files.push((
+        a.out.join("fused.ply"),
+        encode_ply_ascii(comment, &fused, None),
+    ));
     let refs: Vec<(&Path, Vec<u8>)> = files
         .iter_mut()
         .map(|(p, b)| (p.as_path(), std::mem::take(b)))

@@ -1,5 +1,6 @@
 //! Writing and reading shards; see the module docs for the format.
 use crate::constraints::{PairGeometry, Violations};
+use crate::io_util::write_atomic;
 use crate::patch::{Patch, PatchPair, CHANNELS};
 use crate::synth::{Generator, PairTruth, Sample, SampleKind, SynthConfig};
 use crate::{CoreError, Result};
@@ -56,8 +57,7 @@ pub fn write_dataset(
     if count == 0 {
         return Err(CoreError::Config("count must be at least 1".into()));
     }
-    fs::create_dir_all(dir)
-        .map_err(|e| io_err(dir, format!("cannot create output folder: {e}")))?;
+    fs::create_dir_all(dir).map_err(|e| CoreError::io(dir, "cannot create output folder", e))?;
     let mut shards = Vec::new();
     let mut written = Vec::new();
     let result = (|| {
@@ -103,16 +103,6 @@ pub fn write_dataset(
         }
     }
     result
-}
-
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    let res = fs::write(&tmp, bytes).and_then(|_| fs::rename(&tmp, path));
-    if let Err(e) = res {
-        let _ = fs::remove_file(&tmp);
-        return Err(io_err(path, format!("cannot write: {e}")));
-    }
-    Ok(())
 }
 
 /// Serialises samples into one shard's bytes.
@@ -216,7 +206,7 @@ fn tensor<'a>(
 
 /// Reads one shard back into samples, checking every shape, dtype and value.
 pub fn read_shard(path: &Path) -> Result<(ShardMeta, Vec<Sample>)> {
-    let bytes = fs::read(path).map_err(|e| io_err(path, format!("cannot read: {e}")))?;
+    let bytes = fs::read(path).map_err(|e| CoreError::io(path, "cannot read", e))?;
     let st = SafeTensors::deserialize(&bytes)
         .map_err(|e| io_err(path, format!("not a valid safetensors shard ({e:?})")))?;
     let (_, header) = SafeTensors::read_metadata(&bytes)
@@ -227,7 +217,7 @@ pub fn read_shard(path: &Path) -> Result<(ShardMeta, Vec<Sample>)> {
         .and_then(|m| m.get("rcvgrasp"))
         .ok_or_else(|| io_err(path, "no rcvgrasp metadata in the header"))
         .and_then(|s| {
-            serde_json::from_str(s).map_err(|e| io_err(path, format!("bad rcvgrasp metadata: {e}")))
+            serde_json::from_str(s).map_err(|e| CoreError::parse(path, "bad rcvgrasp metadata", e))
         })?;
     if meta.format_version != FORMAT_VERSION {
         return Err(io_err(
@@ -298,9 +288,9 @@ pub fn read_shard(path: &Path) -> Result<(ShardMeta, Vec<Sample>)> {
 pub fn read_dataset(dir: &Path) -> Result<(Manifest, Vec<Sample>)> {
     let mpath: PathBuf = dir.join("manifest.json");
     let text = fs::read_to_string(&mpath)
-        .map_err(|e| io_err(&mpath, format!("cannot read data-set manifest: {e}")))?;
+        .map_err(|e| CoreError::io(&mpath, "cannot read data-set manifest", e))?;
     let manifest: Manifest = serde_json::from_str(&text)
-        .map_err(|e| io_err(&mpath, format!("not a valid manifest: {e}")))?;
+        .map_err(|e| CoreError::parse(&mpath, "not a valid manifest", e))?;
     let mut all = Vec::with_capacity(manifest.count);
     for name in &manifest.shards {
         let (_, samples) = read_shard(&dir.join(name))?;

@@ -4,12 +4,12 @@
 use super::gripper::Gripper;
 use super::pipeline::{DetectStats, Grasp};
 use super::pose::{gripper_boxes, TIP_BEYOND_CONTACTS};
+use crate::cloud::io::{encode_npy_f32, encode_ply_ascii};
 use crate::cloud::PointCloud;
 use crate::geometry::{add, scale, P3};
+use crate::io_util::write_atomic;
 use crate::{CoreError, Result};
-use npyz::WriterBuilder;
 use serde::Serialize;
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// Version tag of the JSON schema below.
@@ -58,32 +58,21 @@ impl<'a> GraspReport<'a> {
 }
 
 /// GraspGroup rows (graspnetAPI): score, width, height, depth, rotation (9, row-major),
-/// translation (3), object id (−1).
+/// translation (3), object id (−1), as an `N×17` float32 `.npy`.
 pub fn graspgroup_npy(grasps: &[Grasp], gripper: &Gripper) -> Result<Vec<u8>> {
-    let mut buf = Vec::new();
-    let io = |e: std::io::Error| CoreError::Input(format!("cannot encode GraspGroup: {e}"));
-    {
-        let mut w = npyz::WriteOptions::new()
-            .default_dtype()
-            .shape(&[grasps.len() as u64, 17])
-            .writer(&mut buf)
-            .begin_nd()
-            .map_err(io)?;
-        for g in grasps {
-            let mut row = vec![
-                g.score,
-                g.width,
-                gripper.finger_width_m,
-                TIP_BEYOND_CONTACTS,
-            ];
-            row.extend(g.rotation.iter().flatten());
-            row.extend(g.position);
-            row.push(-1.0);
-            w.extend(row).map_err(io)?;
-        }
-        w.finish().map_err(io)?;
+    let mut rows = Vec::with_capacity(grasps.len() * 17);
+    for g in grasps {
+        rows.extend([
+            g.score,
+            g.width,
+            gripper.finger_width_m,
+            TIP_BEYOND_CONTACTS,
+        ]);
+        rows.extend(g.rotation.iter().flatten());
+        rows.extend(g.position);
+        rows.push(-1.0);
     }
-    Ok(buf)
+    Ok(encode_npy_f32(&[grasps.len(), 17], &rows))
 }
 
 /// Red (score 0.5) to green (score 1).
@@ -136,22 +125,21 @@ pub fn marker_points_coloured(grasps: &[Grasp], gripper: &Gripper) -> Vec<(P3, [
 
 /// ASCII PLY: the cloud in grey, then each grasp's gripper outline coloured by its score.
 pub fn markers_ply(cloud: &PointCloud, grasps: &[Grasp], gripper: &Gripper) -> Vec<u8> {
-    let mut rows: Vec<(P3, [u8; 3])> = cloud.points.iter().map(|p| (*p, [160, 160, 160])).collect();
-    rows.extend(marker_points_coloured(grasps, gripper));
-    let mut s = String::with_capacity(rows.len() * 40);
-    let _ = write!(
-        s,
-        "ply\nformat ascii 1.0\ncomment rcvgrasp grasps: cloud grey, grippers red (0.5) to green (1.0)\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n",
-        rows.len()
-    );
-    for (p, c) in rows {
-        let _ = writeln!(s, "{} {} {} {} {} {}", p[0], p[1], p[2], c[0], c[1], c[2]);
+    let mut points = cloud.points.clone();
+    let mut colours = vec![[160, 160, 160]; points.len()];
+    for (p, c) in marker_points_coloured(grasps, gripper) {
+        points.push(p);
+        colours.push(c);
     }
-    s.into_bytes()
+    encode_ply_ascii(
+        "rcvgrasp grasps: cloud grey, grippers red (0.5) to green (1.0)",
+        &points,
+        Some(&colours),
+    )
 }
 
-/// Writes every `(path, bytes)` only after checking that each destination folder exists, each via
-/// a temporary file and a rename.
+/// Writes every `(path, bytes)` only after checking that each destination folder exists, each
+/// atomically ([`write_atomic`]).
 pub fn write_all(files: &[(&Path, Vec<u8>)]) -> Result<()> {
     for (path, _) in files {
         let dir = path
@@ -166,11 +154,7 @@ pub fn write_all(files: &[(&Path, Vec<u8>)]) -> Result<()> {
         }
     }
     for (path, bytes) in files {
-        let tmp = path.with_extension("tmp-rcvgrasp");
-        if let Err(e) = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path)) {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(CoreError::file(path, format!("cannot write: {e}")));
-        }
+        write_atomic(path, bytes)?;
     }
     Ok(())
 }
