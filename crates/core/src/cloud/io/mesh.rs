@@ -195,7 +195,7 @@ pub fn sample_mesh(mesh: &TriMesh, count: usize, seed: u64) -> Result<PointCloud
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cloud::io::tests::{assert_err, data, extents, sphere, tmp, write};
+    use crate::cloud::io::tests::{assert_err, data, sorted_extents, sphere, tmp, write};
     use crate::cloud::io::{load_cloud, load_mesh, LoadOptions, Units};
 
     #[test]
@@ -207,9 +207,7 @@ mod tests {
         .unwrap();
         assert_eq!((obj.vertices.len(), obj.triangles.len()), (1167, 2334));
         assert_eq!(ply.triangles.len(), 2334);
-        let e = extents(&ply.vertices);
-        let mut e = e.to_vec();
-        e.sort_by(f32::total_cmp);
+        let e = sorted_extents(&ply.vertices);
         assert!(
             (e[0] - 0.076).abs() < 0.002 && (e[2] - 0.101).abs() < 0.002,
             "{e:?}"

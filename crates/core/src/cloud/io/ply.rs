@@ -173,7 +173,7 @@ pub fn encode_ply_ascii(comment: &str, points: &[P3], colours: Option<&[[u8; 3]]
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cloud::io::tests::{assert_err, data, extents, tmp, write};
+    use crate::cloud::io::tests::{assert_err, data, sorted_extents, tmp, write};
     use crate::cloud::io::{load_mesh, Units};
 
     #[test]
@@ -208,9 +208,7 @@ mod tests {
             assert_eq!(m.triangles.len(), 16384, "{name}");
         }
         let m = load_mesh(data("meshes/ycb/003_cracker_box.ply"), Units::Auto).unwrap();
-        let e = extents(&m.vertices);
-        let mut e = e.to_vec();
-        e.sort_by(f32::total_cmp);
+        let e = sorted_extents(&m.vertices);
         assert!(
             (e[0] - 0.072).abs() < 0.003 && (e[2] - 0.213).abs() < 0.003,
             "{e:?}"

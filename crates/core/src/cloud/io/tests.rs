@@ -39,6 +39,13 @@ pub(crate) fn extents(points: &[P3]) -> P3 {
     sub(hi, lo)
 }
 
+/// The bounding-box extents, smallest first.
+pub(crate) fn sorted_extents(points: &[P3]) -> Vec<f32> {
+    let mut e = extents(points).to_vec();
+    e.sort_by(f32::total_cmp);
+    e
+}
+
 #[test]
 fn ply_linemod_ape_and_auto_units() {
     let m = match load_ply(data("meshes/linemod/ape.ply")).unwrap() {
