@@ -7,13 +7,18 @@ use rcvgrasp_core::cloud::io::{load_cloud, load_depth, parse_intrinsics, Intrins
 const EXTENSIONS: [&str; 6] = ["ply", "pcd", "npy", "obj", "stl", "png"];
 
 fuzz_target!(|data: &[u8]| {
-    let Some((&selector, body)) = data.split_first() else { return };
+    let Some((&selector, body)) = data.split_first() else {
+        return;
+    };
     let ext = EXTENSIONS[selector as usize % EXTENSIONS.len()];
     let path = std::env::temp_dir().join(format!("rcvgrasp-fuzz-{}.{ext}", std::process::id()));
     if std::fs::write(&path, body).is_err() {
         return;
     }
-    let opts = LoadOptions { mesh_samples: 200, ..Default::default() };
+    let opts = LoadOptions {
+        mesh_samples: 200,
+        ..Default::default()
+    };
     let k = Intrinsics::new(500.0, 500.0, 320.0, 240.0);
     match ext {
         "png" => {

@@ -120,10 +120,8 @@ fn validation(scorer: &LearnedScorer, prepared: &[Prepared], graspable: &[bool])
 }
 
 fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    fs::write(&tmp, serde_json::to_vec_pretty(v).expect("serialises"))
-        .and_then(|_| fs::rename(&tmp, path))
-        .map_err(|e| ModelError::Train(format!("{}: cannot write: {e}", path.display())))
+    let bytes = serde_json::to_vec_pretty(v).expect("serialises");
+    Ok(rcvgrasp_core::io_util::write_atomic(path, &bytes)?)
 }
 
 /// What training reports while it runs (the caller draws progress; the library prints nothing).

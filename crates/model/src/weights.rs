@@ -7,12 +7,12 @@
 //! tensor the architecture needs is checked for presence, shape and finite values.
 use crate::config::NetConfig;
 use crate::{ModelError, Result};
+use rcvgrasp_core::io_util::write_atomic;
 use rcvgrasp_core::{GraspConstraints, PatchSpec};
 use safetensors::tensor::{Dtype, TensorView};
 use safetensors::SafeTensors;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
-use std::io::Write;
 use std::path::Path;
 
 /// The header's schema name; a file with another one is refused.
@@ -93,27 +93,9 @@ pub fn to_bytes(tensors: &Tensors, header: &WeightsHeader) -> Vec<u8> {
     safetensors::serialize(views, &Some(meta)).expect("in-memory serialisation")
 }
 
-/// Writes `bytes` through a temporary file in the same folder, then renames it into place.
-fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    std::fs::create_dir_all(dir)?;
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
-    tmp.write_all(bytes)?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
-}
-
 /// Writes a weights file atomically (a reader never sees half a file).
 pub fn save(tensors: &Tensors, header: &WeightsHeader, path: &Path) -> Result<()> {
-    write_atomic(path, &to_bytes(tensors, header)).map_err(|e| {
-        weights_error(
-            &path.display().to_string(),
-            format!("cannot write weights: {e}"),
-        )
-    })
+    Ok(write_atomic(path, &to_bytes(tensors, header))?)
 }
 
 /// Reads and validates the header and every tensor the header's architecture needs.

@@ -375,6 +375,7 @@ mod tests {
         );
     }
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn normals_sphere_and_viewpoint() {
         let mesh = crate::cloud::io::tests::sphere(3, false);
@@ -483,6 +484,7 @@ mod tests {
         );
     }
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn ransac_on_real_table_scene() {
         let (c, _) = load_cloud(

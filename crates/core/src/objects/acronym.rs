@@ -163,11 +163,6 @@ mod tests {
     use crate::objects::force_closure::force_closure;
     use crate::objects::primitives::box_mesh;
 
-    const DATA: &str = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/grasps/acronym"
-    );
-
     #[test]
     fn hand_made_grasp_hits_the_box_faces() {
         let b = box_mesh([0.3, 0.1, -0.2], [0.03, 0.02, 0.04]);
@@ -217,13 +212,10 @@ mod tests {
         mesh
     }
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn real_mug_successes_map_to_contacts() {
-        let dir = Path::new(DATA);
-        if !dir.join("Mug_grasps_transforms.npy").exists() {
-            eprintln!("skipping: {DATA} not present");
-            return;
-        }
+        let dir = crate::cloud::io::tests::data("grasps/acronym");
         let (t, ok) = load_acronym_npy(
             dir.join("Mug_grasps_transforms.npy"),
             dir.join("Mug_grasps_success.npy"),
@@ -232,7 +224,9 @@ mod tests {
         assert_eq!(t.len(), 2000);
         assert_eq!(ok.iter().filter(|&&s| s).count(), 1290);
         let mesh = load_obj_scaled(
-            &format!("{DATA}/Mug_10f6e09036350e92b3f21f1137c3c347.obj"),
+            &dir.join("Mug_10f6e09036350e92b3f21f1137c3c347.obj")
+                .display()
+                .to_string(),
             0.000_268_245_78,
         );
         let index = MeshIndex::new(&mesh).unwrap();

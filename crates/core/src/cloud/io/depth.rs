@@ -142,6 +142,7 @@ mod tests {
     use crate::cloud::io::tests::{assert_err, data, tmp};
     use crate::geometry::bounds;
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn depth_real_files() {
         let k = load_intrinsics(data("scenes/graspnet6dof_cheezit/K.txt")).unwrap();

@@ -198,6 +198,7 @@ mod tests {
     use crate::cloud::io::tests::{assert_err, data, sorted_extents, sphere, tmp, write};
     use crate::cloud::io::{load_cloud, load_mesh, LoadOptions, Units};
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn ply_acronym_mug_and_obj_stl() {
         let ply = load_mesh(data("grasps/acronym/Mug_scaled_metres.ply"), Units::Metres).unwrap();
@@ -227,6 +228,7 @@ mod tests {
         assert_eq!(c.points.len(), 500);
     }
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn sample_sphere_normals_outward_and_deterministic() {
         // Octahedron subdivided and projected to a unit sphere.
@@ -259,6 +261,7 @@ mod tests {
         assert!(outward > 1900, "{outward}");
     }
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn bad_mesh_inputs() {
         let dir = tmp();

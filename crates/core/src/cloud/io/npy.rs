@@ -265,6 +265,7 @@ mod tests {
         assert!(e.contains("nested"), "{e}");
     }
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn npy_real_files() {
         let c = load_npy_points(data("scenes/graspnet6dof_cheezit/object_pc.npy")).unwrap();
@@ -280,6 +281,7 @@ mod tests {
         assert!(w.is_empty() && c.points.len() == 34325);
     }
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn bad_npy_inputs() {
         let dir = tmp();

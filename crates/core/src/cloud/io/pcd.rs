@@ -204,6 +204,7 @@ mod tests {
     use crate::cloud::io::load_npy_points;
     use crate::cloud::io::tests::{assert_err, data, tmp, write};
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn pcd_real_files() {
         let k = load_pcd(data("scenes/gpd/krylon.pcd")).unwrap();
@@ -232,6 +233,7 @@ mod tests {
         assert_eq!(s.viewpoints, vec![[0.0; 3]]);
     }
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn bad_pcd_inputs() {
         let dir = tmp();

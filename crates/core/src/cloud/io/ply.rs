@@ -197,6 +197,7 @@ mod tests {
         }
     }
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn ply_ycb_meshes() {
         for name in ["003_cracker_box", "013_apple", "048_hammer"] {
@@ -266,6 +267,7 @@ mod tests {
         }
     }
 
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
     #[test]
     fn bad_ply_inputs() {
         let dir = tmp();

@@ -5,10 +5,22 @@ use crate::geometry::{add, normalize, scale, sub};
 use std::io::Write;
 use std::path::PathBuf;
 
-/// The path of a data file shared with the project.
+/// The path of a file of the project's shared data: `RCVGRASP_SHARED_DATA`, or `shared/data`
+/// beside the checkout (as CI lays it out). The tests that call this are `#[ignore]`d so a clone
+/// without the data passes; CI runs them with `--include-ignored`, and a missing file fails loudly.
 pub(crate) fn data(rel: &str) -> PathBuf {
-    // The shared data folder sits beside the repository (as in CI).
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).join(rel)
+    let root = std::env::var_os("RCVGRASP_SHARED_DATA").map_or_else(
+        || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")),
+        PathBuf::from,
+    );
+    let path = root.join(rel);
+    assert!(
+        path.exists(),
+        "shared data file {} is missing: this test needs ../shared/data beside the checkout \
+         (or RCVGRASP_SHARED_DATA)",
+        path.display()
+    );
+    path
 }
 
 pub(crate) fn tmp() -> tempfile::TempDir {
@@ -46,6 +58,7 @@ pub(crate) fn sorted_extents(points: &[P3]) -> Vec<f32> {
     e
 }
 
+#[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
 #[test]
 fn ply_linemod_ape_and_auto_units() {
     let m = match load_ply(data("meshes/linemod/ape.ply")).unwrap() {
@@ -161,6 +174,7 @@ fn extrinsic_and_fuse() {
     assert_eq!(f.normals.as_ref().unwrap().len(), 2);
 }
 
+#[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
 #[test]
 fn bad_paths_and_extensions() {
     // 43. nonexistent files, for every loader
