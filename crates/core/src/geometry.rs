@@ -46,6 +46,16 @@ pub fn mean(points: impl IntoIterator<Item = P3>) -> P3 {
     [(s[0] / n) as f32, (s[1] / n) as f32, (s[2] / n) as f32]
 }
 
+/// `n`, or `-n` when it points away from `reference` (orients a normal toward a viewpoint, the
+/// outside, or another normal).
+pub fn oriented_toward(n: P3, reference: P3) -> P3 {
+    if dot(n, reference) < 0.0 {
+        scale(n, -1.0)
+    } else {
+        n
+    }
+}
+
 /// A unit vector perpendicular to unit `n`, chosen deterministically (Gram–Schmidt against the world
 /// axis least aligned with `n`).
 pub fn any_perpendicular(n: P3) -> P3 {

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use super::index::CloudIndex;
 use super::PointCloud;
-use crate::geometry::{cross, dot, norm, normalize, pca, scale, sub, P3};
+use crate::geometry::{cross, dot, norm, normalize, oriented_toward, pca, scale, sub, P3};
 
 fn is_finite3(p: &P3) -> bool {
     p.iter().all(|v| v.is_finite())
@@ -182,11 +182,7 @@ pub fn estimate_normals_at(
             } else {
                 sub(p, centroid)
             };
-            if dot(n, toward) < 0.0 {
-                scale(n, -1.0)
-            } else {
-                n
-            }
+            oriented_toward(n, toward)
         })
         .collect()
 }

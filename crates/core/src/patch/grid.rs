@@ -1,6 +1,6 @@
 //! A patch as stored and scored: grid points with their outward normals.
 use super::{PatchSpec, CHANNELS};
-use crate::geometry::{cross, dot, mean, normalize, pca, scale, sub, P3};
+use crate::geometry::{cross, mean, normalize, oriented_toward, pca, sub, P3};
 use crate::{CoreError, Result};
 
 /// One patch: `spec.points()` points, each `[x, y, z, nx, ny, nz]` (see [`super::CHANNELS`]).
@@ -28,11 +28,7 @@ pub fn grid_normals(xyz: &[P3], grid: usize, outward: P3) -> Vec<P3> {
             let (c0, c1) = span(c);
             let (r0, r1) = span(r);
             let n = normalize(cross(sub(at(r, c1), at(r, c0)), sub(at(r1, c), at(r0, c))));
-            out.push(if dot(n, outward) < 0.0 {
-                scale(n, -1.0)
-            } else {
-                n
-            });
+            out.push(oriented_toward(n, outward));
         }
     }
     out
@@ -68,11 +64,7 @@ impl Patch {
     pub fn plane_normal(&self) -> P3 {
         let xyz: Vec<P3> = self.xyz().collect();
         let n = pca(&xyz).1[2];
-        if dot(n, self.mean_normal()) < 0.0 {
-            scale(n, -1.0)
-        } else {
-            n
-        }
+        oriented_toward(n, self.mean_normal())
     }
     /// Outward unit normal of a PCA plane through the central `window × window` grid points,
     /// signed by the normal channel: the contact's normal, untouched by folds near the border.
@@ -84,11 +76,7 @@ impl Patch {
             .map(|k| [self.points[k][0], self.points[k][1], self.points[k][2]])
             .collect();
         let n = pca(&central).1[2];
-        if dot(n, self.mean_normal()) < 0.0 {
-            scale(n, -1.0)
-        } else {
-            n
-        }
+        oriented_toward(n, self.mean_normal())
     }
 
     /// Checks the size and that every value is finite.

@@ -2,7 +2,7 @@
 //! hinges on: a patch cut here must look like a synthetic patch of the same surface.
 use crate::cloud::index::CloudIndex;
 use crate::cloud::PointCloud;
-use crate::geometry::{add, any_perpendicular, cross, dot, pca, scale, sub, P3};
+use crate::geometry::{add, any_perpendicular, cross, dot, oriented_toward, pca, scale, sub, P3};
 use crate::patch::{Patch, PatchSpec};
 use kiddo::immutable::float::kdtree::ImmutableKdTree;
 use kiddo::SquaredEuclidean;
@@ -66,11 +66,7 @@ impl PatchExtractor {
         }
         let pts: Vec<P3> = idx.iter().map(|&i| cloud.points[i]).collect();
         let n = pca(&pts).1[2];
-        let n = if dot(n, outward) < 0.0 {
-            scale(n, -1.0)
-        } else {
-            n
-        };
+        let n = oriented_toward(n, outward);
         let e1 = any_perpendicular(n);
         Some([e1, cross(n, e1), n])
     }
