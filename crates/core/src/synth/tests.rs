@@ -153,3 +153,57 @@ fn analytic_is_near_perfect_unaugmented_and_brittle_augmented() {
         r.to_text()
     );
 }
+
+/// FNV-1a over every bit the generator produces for a sample (points, normals, truth).
+fn sample_hash(samples: &[Sample]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            h ^= *b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for s in samples {
+        for p in s.pair.a.points.iter().chain(&s.pair.b.points) {
+            for v in p {
+                eat(&v.to_bits().to_le_bytes());
+            }
+        }
+        let t = &s.truth;
+        eat(&[t.graspable as u8, t.kind.code()]);
+        eat(&t.violations.0.to_le_bytes());
+        for v in t.centres.iter().chain(&t.normals).flatten() {
+            eat(&v.to_bits().to_le_bytes());
+        }
+        let g = t.geometry;
+        for v in [g.separation, g.angle_deg, g.lateral, g.outwardness] {
+            eat(&v.to_bits().to_le_bytes());
+        }
+    }
+    h
+}
+
+/// The thesis labels must stay bit-identical to the generator before the mechanics mode existed
+/// (the reference reproduction's figures and the fixed test sets depend on it). The constants were
+/// measured with the code at commit f6ce8c0.
+#[test]
+fn thesis_output_is_unchanged() {
+    let hashes: Vec<u64> = [
+        (Preset::ReferenceTest.config(), Preset::ReferenceTest.seed()),
+        (Preset::Robustness.config(), Preset::Robustness.seed()),
+        (Preset::Validation.config(), Preset::Validation.seed()),
+        (SynthConfig::default(), 1),
+    ]
+    .into_iter()
+    .map(|(cfg, seed)| sample_hash(&Generator::new(cfg, seed).unwrap().samples(0, 96)))
+    .collect();
+    eprintln!("thesis hashes: {hashes:#x?}");
+    assert_eq!(hashes, THESIS_HASHES);
+}
+
+const THESIS_HASHES: [u64; 4] = [
+    0x3589_7fbb_0cd7_0cf4,
+    0x7924_1001_14c1_b20d,
+    0x362b_640b_eedc_1575,
+    0x7f48_e3d8_a620_febc,
+];
