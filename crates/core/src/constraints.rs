@@ -1,5 +1,5 @@
 //! The grasp constraints of METHOD.md §1 (plus the "outward" check real objects need) as a value.
-use crate::geometry::{angle_deg, dot, norm, normalize, scale, sub, P3};
+use crate::geometry::{add, angle_deg, dot, mean, norm, normalize, scale, sub, P3};
 use crate::{CoreError, Result};
 use serde::{Deserialize, Serialize};
 
@@ -116,6 +116,243 @@ impl PairGeometry {
     }
 }
 
+/// Parallel-jaw contact mechanics, the ground truth of the `mechanics` label mode.
+///
+/// Two flat, rigid pads close along the line `c1 → c2` through the nominal contacts (`d̂` its unit
+/// vector; jaw 1 moves along `+d̂` onto contact 1, jaw 2 along `−d̂` onto contact 2). Outward
+/// normals point away from the object, so for a box's outer faces `n1 ≈ −d̂`, `n2 ≈ +d̂`.
+/// A pair is graspable iff, for both jaws:
+/// * **first touch**: among the surface points inside the pad's footprint (a disc of diameter
+///   `pad_width` centred on the closing line), the jaw touches those within `compliance` of the
+///   first point it meets along its closing direction (the contact region `Rᵢ`); the contact point
+///   `pᵢ` is the region point nearest the region's centroid, the contact normal `nᵢ` the
+///   normalised mean of the region's normals;
+/// * **squeeze in the cone**: `∠(−n1, d̂) ≤ atan μ` and `∠(−n2, −d̂) ≤ atan μ`;
+/// * **force closure** (Nguyen): some `q1 ∈ R1`, `q2 ∈ R2` (the pair closest to collinear with
+///   `d̂`) with `ê = (q2 − q1)/‖q2 − q1‖` inside both cones: `∠(−n1, ê) ≤ atan μ`,
+///   `∠(−n2, −ê) ≤ atan μ`;
+/// * **stable under slip**: every surface normal within `slip` of `pᵢ` also has its jaw's
+///   squeeze direction inside its cone (a knife edge, a box edge or a crest of radius below
+///   `slip / atan μ` ≈ 5.9 mm fails; a convex cylinder or sphere of household radius passes);
+/// * **width**: the jaw opening at the first touches, `(p2 − p1)·d̂`, in `[d_min, d_max]`;
+/// * **outside**: the normals do not face each other (`(d̂·n2 − d̂·n1)/2 > 0`, else `FACING`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactMechanics {
+    /// Friction coefficient μ of the training labels: 0.35 (cone half-angle atan μ ≈ 19.3°),
+    /// deliberately below the evaluation's μ = 0.5 (26.6°) and below rubber-on-plastic/cardboard
+    /// (0.4–0.8), so what is learned is a margin, not the test's boundary.
+    pub mu: f32,
+    /// Smallest jaw opening at contact (m): 5 mm, thin walls and handles; the gripper's own range
+    /// is applied at detection time, so one model serves every gripper.
+    pub d_min: f32,
+    /// Largest jaw opening at contact (m): 150 mm, wider than common parallel grippers
+    /// (Robotiq 2F-140: 140 mm).
+    pub d_max: f32,
+    /// Pad width (m): 20 mm (Robotiq 2F-85 22 mm, Franka 18 mm), the patch side, so the pad
+    /// covers the patch.
+    pub pad_width: f32,
+    /// Depth (m) below the first touch that still presses on the pad: 0.5 mm, a rubber pad's
+    /// compression and about one grid spacing (0.65 mm).
+    pub compliance: f32,
+    /// Slip distance along the surface (m) the contact must survive: 2 mm, a small
+    /// positioning/rolling error of the object in the jaws.
+    pub slip: f32,
+}
+
+impl Default for ContactMechanics {
+    fn default() -> Self {
+        Self {
+            mu: 0.35,
+            d_min: 0.005,
+            d_max: 0.150,
+            pad_width: 0.020,
+            compliance: 0.0005,
+            slip: 0.002,
+        }
+    }
+}
+
+/// What [`ContactMechanics::evaluate`] measured (angles in degrees, lengths in m).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MechanicsGeometry {
+    /// Jaw opening at the first touches, `(p2 − p1)·d̂`.
+    pub width: f32,
+    /// `∠(−n1, d̂)`, `∠(−n2, −d̂)`.
+    pub squeeze_deg: [f32; 2],
+    /// The force-closure line's angles `∠(−n1, ê)`, `∠(−n2, −ê)`.
+    pub line_deg: [f32; 2],
+    /// Largest squeeze angle of the normals within `slip` of each contact.
+    pub slip_deg: [f32; 2],
+    /// Contact points `p1, p2` and contact normals `n1, n2`.
+    pub contacts: [P3; 2],
+    pub normals: [P3; 2],
+    /// `(d̂·n2 − d̂·n1)/2` of the contact normals.
+    pub outwardness: f32,
+}
+
+/// One jaw's contact: region points (indices), contact point, normal, first-touch depth.
+struct JawContact {
+    region: Vec<usize>,
+    point: P3,
+    normal: P3,
+    touch: P3,
+}
+
+impl ContactMechanics {
+    pub fn validate(&self) -> Result<()> {
+        let v = [
+            self.mu,
+            self.d_min,
+            self.d_max,
+            self.pad_width,
+            self.compliance,
+            self.slip,
+        ];
+        if v.iter().any(|x| !x.is_finite() || *x <= 0.0) || self.d_min >= self.d_max {
+            return Err(CoreError::Config(
+                "contact mechanics: every value must be > 0 and d_min < d_max".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Half-angle of the friction cone (degrees).
+    pub fn cone_deg(&self) -> f32 {
+        self.mu.atan().to_degrees()
+    }
+
+    /// The contact of the jaw moving along `dir` onto `surface` (points with outward normals),
+    /// the closing line passing through `origin`.
+    fn jaw(&self, surface: &[(P3, P3)], origin: P3, dir: P3) -> Option<JawContact> {
+        let r = self.pad_width / 2.0;
+        let foot: Vec<(usize, f32)> = surface
+            .iter()
+            .enumerate()
+            .filter_map(|(i, (p, _))| {
+                let q = sub(*p, origin);
+                let a = dot(q, dir);
+                (norm(sub(q, scale(dir, a))) <= r).then_some((i, a))
+            })
+            .collect();
+        let (first, a0) = foot.iter().copied().min_by(|x, y| x.1.total_cmp(&y.1))?;
+        let region: Vec<usize> = foot
+            .iter()
+            .filter(|(_, a)| *a <= a0 + self.compliance)
+            .map(|(i, _)| *i)
+            .collect();
+        let centroid = mean(region.iter().map(|&i| surface[i].0));
+        let point = region
+            .iter()
+            .map(|&i| surface[i].0)
+            .min_by(|x, y| norm(sub(*x, centroid)).total_cmp(&norm(sub(*y, centroid))))?;
+        let normal = normalize(
+            region
+                .iter()
+                .fold([0.0; 3], |acc, &i| add(acc, surface[i].1)),
+        );
+        Some(JawContact {
+            region,
+            point,
+            normal,
+            touch: surface[first].0,
+        })
+    }
+
+    /// Which mechanics conditions the pair violates, and what was measured. `surfaces` are the
+    /// true (noise-free) surface samples around each contact with their outward unit normals,
+    /// `c1, c2` the nominal contacts whose line the jaws close along.
+    pub fn evaluate(
+        &self,
+        surfaces: [&[(P3, P3)]; 2],
+        c1: P3,
+        c2: P3,
+    ) -> (Violations, MechanicsGeometry) {
+        let d = normalize(sub(c2, c1));
+        let cone = self.cone_deg();
+        let mut v = Violations::NONE;
+        let j1 = self.jaw(surfaces[0], c1, d);
+        let j2 = self.jaw(surfaces[1], c1, scale(d, -1.0));
+        let (Some(j1), Some(j2)) = (j1, j2) else {
+            // A pad that meets nothing holds nothing.
+            let g = MechanicsGeometry {
+                width: 0.0,
+                squeeze_deg: [180.0; 2],
+                line_deg: [180.0; 2],
+                slip_deg: [180.0; 2],
+                contacts: [c1, c2],
+                normals: [[0.0; 3]; 2],
+                outwardness: 0.0,
+            };
+            return (Violations::FRICTION, g);
+        };
+        let width = dot(sub(j2.touch, j1.touch), d);
+        let squeeze = [
+            angle_deg(scale(j1.normal, -1.0), d),
+            angle_deg(j2.normal, d),
+        ];
+        // Force closure: the region points closest to collinear with d̂ (regions subsampled to
+        // ≤ 64 points each, plenty for a 20 mm pad).
+        let pick = |r: &[usize], s: &[(P3, P3)]| -> Vec<P3> {
+            let step = r.len().div_ceil(64).max(1);
+            r.iter().step_by(step).map(|&i| s[i].0).collect()
+        };
+        let (r1, r2) = (pick(&j1.region, surfaces[0]), pick(&j2.region, surfaces[1]));
+        let mut best = (f32::INFINITY, j1.point, j2.point);
+        for &q1 in &r1 {
+            for &q2 in &r2 {
+                let e = sub(q2, q1);
+                let lat = norm(sub(e, scale(d, dot(e, d))));
+                if lat < best.0 {
+                    best = (lat, q1, q2);
+                }
+            }
+        }
+        let e = normalize(sub(best.2, best.1));
+        let line = [
+            angle_deg(scale(j1.normal, -1.0), e),
+            angle_deg(j2.normal, e),
+        ];
+        // Slip: every normal within `slip` of the contact point, against its jaw's squeeze.
+        let slip_of = |surface: &[(P3, P3)], p: P3, push: P3| -> f32 {
+            surface
+                .iter()
+                .filter(|(q, _)| norm(sub(*q, p)) <= self.slip)
+                .map(|(_, n)| angle_deg(scale(*n, -1.0), push))
+                .fold(0.0, f32::max)
+        };
+        let slip = [
+            slip_of(surfaces[0], j1.point, d),
+            slip_of(surfaces[1], j2.point, scale(d, -1.0)),
+        ];
+        let outwardness = 0.5 * (dot(d, j2.normal) - dot(d, j1.normal));
+        if width < self.d_min {
+            v |= Violations::TOO_CLOSE;
+        }
+        if width > self.d_max {
+            v |= Violations::TOO_WIDE;
+        }
+        if outwardness <= 0.0 {
+            v |= Violations::FACING;
+        }
+        if squeeze.iter().chain(&line).any(|&a| a.is_nan() || a > cone) {
+            v |= Violations::FRICTION;
+        }
+        if slip.iter().any(|&a| a.is_nan() || a > cone) {
+            v |= Violations::UNSTABLE;
+        }
+        let g = MechanicsGeometry {
+            width,
+            squeeze_deg: squeeze,
+            line_deg: line,
+            slip_deg: slip,
+            contacts: [j1.point, j2.point],
+            normals: [j1.normal, j2.normal],
+            outwardness,
+        };
+        (v, g)
+    }
+}
+
 /// A set of violated constraints (bit flags; `CURVATURE` comes from the generator, not from contacts).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct Violations(pub u16);
@@ -128,13 +365,21 @@ impl Violations {
     pub const LATERAL: Self = Self(8);
     pub const FACING: Self = Self(16);
     pub const CURVATURE: Self = Self(32);
-    pub const ALL: [(Self, &'static str); 6] = [
+    /// Mechanics labels: a jaw's squeeze direction or the line between the contacts leaves a
+    /// friction cone (see [`ContactMechanics`]).
+    pub const FRICTION: Self = Self(64);
+    /// Mechanics labels: a slip of [`ContactMechanics::slip`] along the surface takes the normal
+    /// out of the friction cone (edges, corners, tight crests).
+    pub const UNSTABLE: Self = Self(128);
+    pub const ALL: [(Self, &'static str); 8] = [
         (Self::TOO_CLOSE, "too_close"),
         (Self::TOO_WIDE, "too_wide"),
         (Self::ANGLE, "angle"),
         (Self::LATERAL, "lateral"),
         (Self::FACING, "facing"),
         (Self::CURVATURE, "curvature"),
+        (Self::FRICTION, "friction"),
+        (Self::UNSTABLE, "unstable"),
     ];
 
     pub fn is_empty(self) -> bool {
