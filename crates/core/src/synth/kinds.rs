@@ -140,7 +140,7 @@ fn layout(cfg: &SynthConfig, kinds: &[SampleKind], rng: &mut impl Rng) -> Layout
 
 /// The two kinds a multi-violation sample combines. "Misaligned" needs room, so it is never paired
 /// with "too close".
-fn multi_kinds(rng: &mut impl Rng) -> [SampleKind; 2] {
+pub(super) fn multi_kinds(rng: &mut impl Rng) -> [SampleKind; 2] {
     use SampleKind::*;
     let pool = [LargeAngle, Misaligned, TooClose, TooWide, Facing, Curvature];
     loop {
@@ -160,7 +160,7 @@ fn multi_kinds(rng: &mut impl Rng) -> [SampleKind; 2] {
     }
 }
 
-fn rotate_about(v: P3, axis: P3, angle: f32) -> P3 {
+pub(super) fn rotate_about(v: P3, axis: P3, angle: f32) -> P3 {
     let q = UnitQuaternion::from_axis_angle(&Unit::new_normalize(Vector3::from(axis)), angle);
     (q * Vector3::from(v)).into()
 }
@@ -309,7 +309,7 @@ fn shift(p: &mut Patch, by: P3) {
 }
 
 /// Uniform rotation in SO(3): a normalised 4-D Gaussian is a uniform unit quaternion.
-fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion<f32> {
+pub(super) fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion<f32> {
     let mut g = || -> f32 { StandardNormal.sample(rng) };
     let (w, i, j, k) = (g(), g(), g(), g());
     UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, i, j, k))

@@ -4,11 +4,14 @@
 //! the same whatever the thread count or the order samples are made in.
 mod augment;
 mod kinds;
+mod mechanics;
 mod presets;
 mod surface;
 
+pub use crate::constraints::{ContactMechanics, MechanicsGeometry};
 pub use augment::{Augmentations, Range};
 pub use kinds::SampleKind;
+pub use mechanics::CLOUD_RADIUS;
 pub use presets::{Preset, RESERVED_SEED_START};
 pub use surface::Surface;
 
@@ -21,12 +24,65 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// How pairs are labelled.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Labels {
+    /// The thesis' constraints ([`GraspConstraints`]: 20–80 mm, 8°, 10 mm lateral, curvature
+    /// negatives) on planar-ish patches. The default, so every config, data set and weights file
+    /// written before label modes existed reads and regenerates bit-identically.
+    #[default]
+    Thesis,
+    /// Parallel-jaw contact mechanics ([`ContactMechanics`]: flat pads, first touch, friction
+    /// cones at μ = 0.35, slip stability, 5–150 mm) on the surfaces real objects present.
+    Mechanics,
+}
+
+impl Labels {
+    pub const ALL: [Labels; 2] = [Labels::Thesis, Labels::Mechanics];
+    pub fn name(self) -> &'static str {
+        match self {
+            Labels::Thesis => "thesis",
+            Labels::Mechanics => "mechanics",
+        }
+    }
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|l| l.name() == name)
+    }
+    pub fn is_thesis(&self) -> bool {
+        *self == Labels::Thesis
+    }
+}
+
 /// Everything that shapes a synthetic data set.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 pub struct SynthConfig {
     pub spec: PatchSpec,
     pub constraints: GraspConstraints,
     pub augment: Augmentations,
+    /// Label mode; absent in configs written before it existed, which therefore stay thesis
+    /// (and thesis configs are written without it, byte for byte as before).
+    #[serde(default, skip_serializing_if = "Labels::is_thesis")]
+    pub labels: Labels,
+    /// The mechanics labels' parameters (`None`: [`ContactMechanics::default`]); only read in
+    /// mechanics mode, recorded by `synth`/`train` so a run folder states its μ.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mechanics: Option<ContactMechanics>,
+}
+
+impl SynthConfig {
+    /// The default configuration with `labels`, recording the mechanics parameters in that mode.
+    pub fn with_labels(labels: Labels) -> Self {
+        Self {
+            labels,
+            mechanics: (labels == Labels::Mechanics).then(ContactMechanics::default),
+            ..Default::default()
+        }
+    }
+    /// The mechanics parameters in force.
+    pub fn mechanics(&self) -> ContactMechanics {
+        self.mechanics.unwrap_or_default()
+    }
 }
 
 /// Ground truth of one pair, in the pair's (centroid-normalised) frame.
@@ -62,6 +118,7 @@ impl Generator {
         config.spec.validate()?;
         config.constraints.validate()?;
         config.augment.validate()?;
+        config.mechanics().validate()?;
         Ok(Self { config, seed })
     }
     pub fn config(&self) -> &SynthConfig {
@@ -79,7 +136,10 @@ impl Generator {
         } else {
             SampleKind::random_negative(&mut rng)
         };
-        kinds::make_pair(&self.config, kind, &mut rng)
+        match self.config.labels {
+            Labels::Thesis => kinds::make_pair(&self.config, kind, &mut rng),
+            Labels::Mechanics => mechanics::make_pair(&self.config, kind, &mut rng),
+        }
     }
 
     /// Samples `start .. start + count`, in parallel on the current rayon pool.

@@ -1,6 +1,6 @@
 //! Named data sets with fixed seeds. User seeds are `u32`; the fixed sets live at seeds ≥ 2³², so
 //! no training seed can ever regenerate a test pair.
-use super::{Augmentations, SynthConfig};
+use super::{Augmentations, Labels, SynthConfig};
 
 /// First seed reserved for the fixed evaluation sets.
 pub const RESERVED_SEED_START: u64 = 1 << 32;
@@ -13,20 +13,36 @@ pub enum Preset {
     Robustness,
     /// The validation set the trainer checks every epoch: 2 000 pairs.
     Validation,
+    /// The validation set of mechanics-labelled training: 2 000 pairs, mechanics labels.
+    MechanicsValidation,
+    /// A mechanics-labelled test set: 1 000 pairs (500 / 500), default augmentations.
+    MechanicsTest,
 }
 
 impl Preset {
-    pub const ALL: [Preset; 3] = [
+    pub const ALL: [Preset; 5] = [
         Preset::ReferenceTest,
         Preset::Robustness,
         Preset::Validation,
+        Preset::MechanicsValidation,
+        Preset::MechanicsTest,
     ];
+
+    /// The validation preset of a label mode (what `train` checks every epoch).
+    pub fn validation(labels: Labels) -> Self {
+        match labels {
+            Labels::Thesis => Preset::Validation,
+            Labels::Mechanics => Preset::MechanicsValidation,
+        }
+    }
 
     pub fn name(self) -> &'static str {
         match self {
             Preset::ReferenceTest => "reference-test",
             Preset::Robustness => "robustness",
             Preset::Validation => "validation",
+            Preset::MechanicsValidation => "mechanics-validation",
+            Preset::MechanicsTest => "mechanics-test",
         }
     }
     pub fn from_name(name: &str) -> Option<Self> {
@@ -38,11 +54,13 @@ impl Preset {
                 Preset::ReferenceTest => 1,
                 Preset::Robustness => 2,
                 Preset::Validation => 3,
+                Preset::MechanicsValidation => 4,
+                Preset::MechanicsTest => 5,
             }
     }
     pub fn count(self) -> usize {
         match self {
-            Preset::Validation => 2000,
+            Preset::Validation | Preset::MechanicsValidation => 2000,
             _ => 1000,
         }
     }
@@ -52,7 +70,10 @@ impl Preset {
                 augment: Augmentations::default().widened(1.25),
                 ..Default::default()
             },
-            _ => SynthConfig::default(),
+            Preset::MechanicsValidation | Preset::MechanicsTest => {
+                SynthConfig::with_labels(Labels::Mechanics)
+            }
+            Preset::ReferenceTest | Preset::Validation => SynthConfig::default(),
         }
     }
 }

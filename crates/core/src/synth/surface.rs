@@ -152,4 +152,42 @@ impl Surface {
         let true_normal = normalize(add(add(scale(e1, -ty), scale(e2, -tx)), n));
         (Patch::from_grid(&xyz, spec, n), true_normal)
     }
+
+    /// The grid of this surface with an extra height `extra(u, v)` added (the mechanics shapes),
+    /// returned twice: noise-free (the true surface the labels are measured on) and with this
+    /// surface's depth noise (what the network sees). `build` is left as it was so the thesis
+    /// generator's random stream is untouched.
+    pub(super) fn build_with(
+        &self,
+        spec: &PatchSpec,
+        p: P3,
+        n: P3,
+        extra: &dyn Fn(f32, f32) -> f32,
+        rng: &mut impl Rng,
+    ) -> (Vec<P3>, Vec<P3>) {
+        let e1 = any_perpendicular(n);
+        let e2 = cross(n, e1);
+        let (c, s) = (self.spin.cos(), self.spin.sin());
+        let (e1, e2) = (
+            add(scale(e1, c), scale(e2, s)),
+            add(scale(e1, -s), scale(e2, c)),
+        );
+        let noise = Normal::new(0.0f32, self.noise_sigma.max(0.0)).expect("σ ≥ 0");
+        let height = self.height_field(spec);
+        let mut clean = Vec::with_capacity(spec.points());
+        let mut noisy = Vec::with_capacity(spec.points());
+        for k in 0..spec.points() {
+            let (u, v) = spec.uv(k);
+            let (xh, yh) = spec.normalised_uv(k);
+            let z = height(k, u, v, xh, yh) + extra(u, v);
+            let at = |z: f32| add(add(p, add(scale(e1, u), scale(e2, v))), scale(n, z));
+            clean.push(at(z));
+            noisy.push(if self.noise_sigma > 0.0 {
+                at(z + noise.sample(rng))
+            } else {
+                at(z)
+            });
+        }
+        (clean, noisy)
+    }
 }

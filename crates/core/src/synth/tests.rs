@@ -207,3 +207,36 @@ const THESIS_HASHES: [u64; 4] = [
     0x362b_640b_eedc_1575,
     0x7f48_e3d8_a620_febc,
 ];
+
+/// The committed run (`weights/run`, trained before label modes) has no `labels` field: it reads
+/// as thesis, so `train --resume --out weights/run` keeps training on thesis labels, and a thesis
+/// config is written back byte for byte as before.
+#[test]
+fn old_run_configs_read_as_thesis_and_round_trip() {
+    let text = include_str!("../../../../weights/run/config.json");
+    let run: serde_json::Value = serde_json::from_str(text).unwrap();
+    let cfg: SynthConfig = serde_json::from_value(run["synth"].clone()).unwrap();
+    assert_eq!(cfg.labels, Labels::Thesis);
+    assert_eq!(cfg, SynthConfig::default());
+    let keys = |v: &serde_json::Value| v.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
+    assert_eq!(
+        keys(&serde_json::to_value(&cfg).unwrap()),
+        keys(&run["synth"])
+    );
+    let m = SynthConfig::with_labels(Labels::Mechanics);
+    let text = serde_json::to_string(&m).unwrap();
+    assert!(text.contains(r#""labels":"mechanics""#) && text.contains(r#""mu":0.35"#));
+    assert_eq!(serde_json::from_str::<SynthConfig>(&text).unwrap(), m);
+}
+
+#[test]
+fn mechanics_presets_live_at_reserved_seeds() {
+    let v = Preset::validation(Labels::Mechanics);
+    assert_eq!(v, Preset::MechanicsValidation);
+    assert_eq!(Preset::validation(Labels::Thesis), Preset::Validation);
+    assert_eq!(v.config().labels, Labels::Mechanics);
+    let seeds: std::collections::HashSet<u64> = Preset::ALL.iter().map(|p| p.seed()).collect();
+    assert_eq!(seeds.len(), Preset::ALL.len());
+    assert!(Preset::ALL.iter().all(|p| p.seed() >= RESERVED_SEED_START));
+    assert_eq!(Preset::from_name("mechanics-validation"), Some(v));
+}
