@@ -291,7 +291,9 @@ pub fn train(
     }
 
     let gen = Generator::new(cfg.synth.clone(), cfg.seed)?;
-    let val_gen = Generator::new(Preset::Validation.config(), Preset::Validation.seed())?;
+    // Validation uses the labels the run trains on (a mechanics run is not judged by thesis labels).
+    let val_preset = Preset::validation(cfg.synth.labels);
+    let val_gen = Generator::new(val_preset.config(), val_preset.seed())?;
     let val = val_gen.samples(0, cfg.val_pairs);
     let val_prep: Vec<Prepared> = val
         .par_iter()

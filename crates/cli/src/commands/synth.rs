@@ -2,7 +2,7 @@
 use super::{progress_bar, ConstraintArgs};
 use anyhow::{bail, Context};
 use rcvgrasp_core::dataset::write_dataset;
-use rcvgrasp_core::synth::{Generator, Preset, SynthConfig};
+use rcvgrasp_core::synth::{Generator, Labels, Preset, SynthConfig};
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
@@ -16,7 +16,8 @@ pub struct Args {
     /// Seed (< 2^32; larger seeds are reserved for the fixed test sets).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// A fixed data set: reference-test, robustness or validation.
+    /// A fixed data set: reference-test, robustness, validation, mechanics-validation or
+    /// mechanics-test.
     #[arg(long)]
     pub preset: Option<String>,
     /// Widen every augmentation range by this factor (1.25 for a robustness-style set).
@@ -25,15 +26,35 @@ pub struct Args {
     /// Make planar, noiseless, untilted pairs.
     #[arg(long)]
     pub no_augment: bool,
+    /// Label mode: `thesis` (the thesis' constraints, default) or `mechanics` (parallel-jaw
+    /// contact mechanics at μ = 0.35 on real-object surfaces). Presets carry their own.
+    #[arg(long, value_enum, conflicts_with = "preset")]
+    pub labels: Option<LabelsArg>,
     #[command(flatten)]
     pub constraints: ConstraintArgs,
+}
+
+/// `--labels` of `synth` and `train`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LabelsArg {
+    Thesis,
+    Mechanics,
+}
+
+impl From<LabelsArg> for Labels {
+    fn from(a: LabelsArg) -> Self {
+        match a {
+            LabelsArg::Thesis => Labels::Thesis,
+            LabelsArg::Mechanics => Labels::Mechanics,
+        }
+    }
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let (config, seed, count) = match &a.preset {
         Some(name) => {
             let p = Preset::from_name(name).with_context(|| {
-                format!("unknown preset `{name}` (known: reference-test, robustness, validation)")
+                format!("unknown preset `{name}` (known: reference-test, robustness, validation, mechanics-validation, mechanics-test)")
             })?;
             (p.config(), p.seed(), p.count())
         }
@@ -50,7 +71,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             }
             let mut cfg = SynthConfig {
                 constraints: a.constraints.constraints()?,
-                ..Default::default()
+                ..SynthConfig::with_labels(a.labels.map_or(Labels::Thesis, Labels::from))
             };
             cfg.augment = if a.no_augment {
                 rcvgrasp_core::synth::Augmentations::none()

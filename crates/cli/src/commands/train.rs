@@ -1,5 +1,7 @@
 //! `rcvgrasp train`: train the learned scorer; `--resume` continues a run folder.
+use super::synth::LabelsArg;
 use anyhow::Context;
+use rcvgrasp_core::synth::{Labels, SynthConfig};
 use rcvgrasp_model::train::{train, TrainConfig};
 use std::path::PathBuf;
 
@@ -31,6 +33,11 @@ pub struct Args {
     /// Stop after this many minutes (finishing the current epoch).
     #[arg(long)]
     pub max_minutes: Option<f64>,
+    /// Label mode of the training data (and of the validation set): `mechanics` (parallel-jaw
+    /// contact mechanics, μ = 0.35, 5–150 mm) or `thesis`. Ignored with `--resume`: the run's
+    /// config.json wins, and a config without the field (every run before label modes) is thesis.
+    #[arg(long, value_enum, default_value = "mechanics")]
+    pub labels: LabelsArg,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -54,6 +61,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             lr_step_epochs: a.lr_step_epochs,
             val_pairs: a.val_pairs,
             max_minutes: a.max_minutes,
+            synth: SynthConfig::with_labels(Labels::from(a.labels)),
             ..Default::default()
         }
     };
