@@ -1,8 +1,18 @@
-//! From a contact pair to a gripper pose: centre, closing axis, and an approach direction chosen
-//! about the closing axis so that the gripper's boxes hold no cloud points, sensor side first.
+//! From a contact pair to a gripper pose: centre, closing axis, jaw opening and an approach
+//! direction chosen about the closing axis so that the gripper's boxes hold no cloud points,
+//! sensor side first.
 //!
 //! Grasp frame (graspnetAPI convention): x = approach (towards the object), y = closing axis
-//! (contact 1 → contact 2), z = x × y; origin midway between the contacts.
+//! (contact 1 → contact 2), z = x × y; origin midway between the jaws.
+//!
+//! The fingers are placed from the cloud, not from the two contacts (as GPD does): for each
+//! approach, the points in the *closing region* — the slab the finger pads sweep when closing
+//! (the pads' extent along the approach and the binormal) — that sit between the pads or in the way
+//! of a finger ([`place_fingers`]) widen the opening until both fingers are clear of them. The
+//! opening is then the object's extent under the pads (the first points the pads meet are its two
+//! ends), the grasp centre moves along the closing axis to its middle, and only the finger volumes
+//! outside that extent and the palm are checked for collision. A grasp needing more than the
+//! gripper's maximum opening is refused.
 use super::gripper::Gripper;
 use crate::cloud::index::CloudIndex;
 use crate::geometry::{add, any_perpendicular, cross, dot, norm, normalize, scale, sub, P3};
@@ -11,7 +21,11 @@ use serde::Serialize;
 
 /// How far the fingertips reach past the contact line along the approach (m).
 pub const TIP_BEYOND_CONTACTS: f32 = 0.010;
-/// Free space kept between a finger's inner face and its contact, for sensor noise (m).
+/// Free space kept between a finger's inner face and the outermost cloud point under its pad (m):
+/// the true surface lies within ~2σ of a measured point (depth noise σ ≈ 0.9 mm at 0.5 m for a
+/// D415-class sensor: 1.8 mm) and 1 mm voxel down-sampling moves points by up to half a voxel
+/// diagonal (0.9 mm): 2.7 mm, rounded to 3 mm. (The value the collision model already used; the
+/// evaluation's mesh collision check shares [`gripper_boxes`].)
 pub const CLEARANCE: f32 = 0.003;
 /// A pose whose boxes hold more cloud points than this collides (isolated noise is tolerated).
 pub const MAX_POINTS_IN_GRIPPER: usize = 3;
@@ -23,7 +37,9 @@ pub struct GraspPose {
     pub rotation: [[f32; 3]; 3],
     /// `[x, y, z, w]`.
     pub quaternion: [f32; 4],
-    /// Distance between the contacts (m): the opening to close from.
+    /// The object's extent along the closing axis under the pads (m), at least the distance
+    /// between the contacts: the opening to close from (the finger faces sit [`CLEARANCE`]
+    /// outside it, see [`gripper_boxes`]).
     pub width: f32,
     pub approach: P3,
 }
@@ -49,29 +65,66 @@ fn inside(p: P3, b: &(P3, P3)) -> bool {
     (0..3).all(|k| p[k] >= b.0[k] && p[k] <= b.1[k])
 }
 
-/// Cloud points inside the gripper at this pose, counted up to `MAX_POINTS_IN_GRIPPER + 1`.
-pub fn points_in_gripper(
-    points: &[P3],
-    near: &[usize],
-    centre: P3,
-    axes: [P3; 3],
-    g: &Gripper,
-    width: f32,
-) -> usize {
+/// Where the jaws go for contacts at `±span/2` on the closing axis, given the nearby cloud points
+/// in the grasp frame centred between the contacts (`local`: approach, closing, binormal):
+/// `(shift, width)` — the jaws' centre along the closing axis and their opening — or `None` when
+/// the opening would exceed the maximum or a finger or the palm holds points.
+///
+/// The closing region is the slab of the finger pads (`x ∈ [tip − finger depth, tip]`,
+/// `|z| ≤ finger width / 2`). Starting from the contacts' extent `[−span/2, span/2]`, any slab
+/// point closer than `CLEARANCE + finger thickness` outside the current extent would sit in the
+/// clearance gap or in the finger, so the extent grows to include it, until the gap beside each
+/// end is free (a finger can slot there) or the width passes the maximum opening. Slab points
+/// farther out are beyond the fingers' outer faces and do not matter. With the extent fixed, the
+/// boxes at the new centre and width hold no slab point by construction; what remains is checked
+/// as before: the palm, and points outside the slab.
+pub fn place_fingers(local: &[P3], g: &Gripper, span: f32) -> Option<(f32, f32)> {
+    let tip = TIP_BEYOND_CONTACTS;
+    let back = tip - g.finger_depth_m;
+    let hz = g.finger_width_m / 2.0;
+    let reach = CLEARANCE + g.finger_thickness_m;
+    let mut slab: Vec<f32> = local
+        .iter()
+        .filter(|p| p[0] >= back && p[0] <= tip && p[2].abs() <= hz)
+        .map(|p| p[1])
+        .collect();
+    slab.sort_by(f32::total_cmp);
+    let (mut lo, mut hi) = (-span / 2.0, span / 2.0);
+    // Upwards from the +side contact, downwards from the −side one.
+    let above = slab.partition_point(|&y| y <= hi);
+    for &y in &slab[above..] {
+        if y - hi > reach {
+            break;
+        }
+        hi = y;
+    }
+    let below = slab.partition_point(|&y| y < lo);
+    for &y in slab[..below].iter().rev() {
+        if lo - y > reach {
+            break;
+        }
+        lo = y;
+    }
+    let width = hi - lo;
+    if width > g.max_opening_m {
+        return None;
+    }
+    let shift = (lo + hi) / 2.0;
     let boxes = gripper_boxes(g, width);
-    near.iter()
-        .filter(|&&i| {
-            let d = sub(points[i], centre);
-            let local = [dot(d, axes[0]), dot(d, axes[1]), dot(d, axes[2])];
-            boxes.iter().any(|b| inside(local, b))
+    let hits = local
+        .iter()
+        .filter(|p| {
+            let q = [p[0], p[1] - shift, p[2]];
+            boxes.iter().any(|b| inside(q, b))
         })
-        // Counting stops once the pose is known to collide.
         .take(MAX_POINTS_IN_GRIPPER + 1)
-        .count()
+        .count();
+    (hits <= MAX_POINTS_IN_GRIPPER).then_some((shift, width))
 }
 
 /// The best collision-free pose for contacts `c1`, `c2`, trying `steps` approach directions about
-/// the closing axis, nearest to `preferred` (the direction from the sensor to the grasp) first.
+/// the closing axis, nearest to `preferred` (the direction from the sensor to the grasp) first;
+/// the jaws at each are placed by [`place_fingers`].
 pub fn grasp_pose(
     points: &[P3],
     index: &CloudIndex,
@@ -81,8 +134,11 @@ pub fn grasp_pose(
     g: &Gripper,
     steps: usize,
 ) -> Option<GraspPose> {
-    let centre = scale(add(c1, c2), 0.5);
-    let width = norm(sub(c2, c1));
+    let mid = scale(add(c1, c2), 0.5);
+    let span = norm(sub(c2, c1));
+    if span > g.max_opening_m {
+        return None;
+    }
     let y = normalize(sub(c2, c1));
     let mut e1 = sub(preferred, scale(y, dot(preferred, y)));
     e1 = if norm(e1) < 1e-3 {
@@ -91,11 +147,25 @@ pub fn grasp_pose(
         normalize(e1)
     };
     let e2 = cross(y, e1);
-    // The farthest corner of any gripper box from the grasp centre.
-    let side = (width / 2.0 + CLEARANCE + g.finger_thickness_m).max(g.palm_width_m / 2.0);
+    // The farthest corner of any gripper box from `mid`, with the jaws opened to the maximum and
+    // shifted as far as they can go.
+    let side = g.max_opening_m / 2.0 + (CLEARANCE + g.finger_thickness_m).max(g.palm_width_m / 2.0);
     let back = g.finger_depth_m + g.palm_depth_m - TIP_BEYOND_CONTACTS;
     let reach = norm([back.max(TIP_BEYOND_CONTACTS), side, g.finger_width_m / 2.0]);
-    let near = index.within(&centre, reach);
+    // Each nearby point once in (e1, e2, y): an approach x = e1 cos a + e2 sin a then has
+    // binormal x × y = e1 sin a − e2 cos a, so every angle's frame is two multiply-adds away.
+    // Whatever the angle, the boxes lie within `radial` of the closing axis and `side` along it.
+    let radial2 = back.max(TIP_BEYOND_CONTACTS).powi(2) + (g.finger_width_m / 2.0).powi(2);
+    let near: Vec<P3> = index
+        .within(&mid, reach)
+        .into_iter()
+        .map(|i| {
+            let d = sub(points[i], mid);
+            [dot(d, e1), dot(d, e2), dot(d, y)]
+        })
+        .filter(|p| p[0] * p[0] + p[1] * p[1] <= radial2 && p[2].abs() <= side)
+        .collect();
+    let mut local = Vec::with_capacity(near.len());
     let mut angles: Vec<f32> = (0..steps)
         .map(|k| k as f32 / steps as f32 * std::f32::consts::TAU)
         .collect();
@@ -103,7 +173,14 @@ pub fn grasp_pose(
     for a in angles {
         let x = add(scale(e1, a.cos()), scale(e2, a.sin()));
         let axes = [x, y, cross(x, y)];
-        if points_in_gripper(points, &near, centre, axes, g, width) <= MAX_POINTS_IN_GRIPPER {
+        let (c, s) = (a.cos(), a.sin());
+        local.clear();
+        local.extend(
+            near.iter()
+                .map(|p| [p[0] * c + p[1] * s, p[2], p[0] * s - p[1] * c]),
+        );
+        if let Some((shift, width)) = place_fingers(&local, g, span) {
+            let centre = add(mid, scale(y, shift));
             let m = Matrix3::from_columns(&axes.map(nalgebra::Vector3::from));
             let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m));
             let rotation = [
@@ -190,5 +267,104 @@ mod tests {
             16
         )
         .is_none());
+    }
+
+    /// Points on a vertical cylinder (axis z, `z ∈ [-0.06, 0]`) of radius `r`, ~0.5 mm apart.
+    fn cylinder_points(r: f32) -> Vec<P3> {
+        let n = (std::f32::consts::TAU * r / 0.0005) as usize;
+        let mut v = Vec::new();
+        for a in 0..n {
+            let th = a as f32 / n as f32 * std::f32::consts::TAU;
+            for h in 0..=120 {
+                v.push([r * th.cos(), r * th.sin(), -0.06 + h as f32 * 0.0005]);
+            }
+        }
+        v
+    }
+
+    /// Approach from the top (−z), closing along world x: grasp axes (x = approach, y = closing, z).
+    const TOP_DOWN: [P3; 3] = [[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]];
+
+    fn to_local(p: P3, centre: P3, axes: [P3; 3]) -> P3 {
+        let d = sub(p, centre);
+        [dot(d, axes[0]), dot(d, axes[1]), dot(d, axes[2])]
+    }
+
+    fn frame(pts: &[P3], mid: P3) -> Vec<P3> {
+        pts.iter().map(|&p| to_local(p, mid, TOP_DOWN)).collect()
+    }
+
+    fn no_point_in_gripper(pts: &[P3], centre: P3, g: &Gripper, width: f32) -> bool {
+        let boxes = gripper_boxes(g, width);
+        pts.iter().all(|&p| {
+            !boxes
+                .iter()
+                .any(|b| inside(to_local(p, centre, TOP_DOWN), b))
+        })
+    }
+
+    #[test]
+    fn a_bump_under_the_pad_widens_the_opening_to_clear_it() {
+        let g = Gripper::load("piper").unwrap();
+        let r = 0.025;
+        let mut pts = cylinder_points(r);
+        // A 3.5 mm bump on the +x side, 5 mm off the closing line across the pad, 5 mm below
+        // the contacts: inside the finger the contacts alone would place at 25 + 3 … 35 mm.
+        for a in -4..=4 {
+            for b in -4..=4 {
+                pts.push([
+                    r + 0.0035,
+                    0.005 + a as f32 * 0.0005,
+                    -0.01 + b as f32 * 0.0005,
+                ]);
+            }
+        }
+        let mid = [0.0, 0.0, -0.005];
+        let span = 2.0 * r;
+        // Jaws at the contacts (the old placement) would hold the bump.
+        assert!(!no_point_in_gripper(&pts, mid, &g, span));
+        let (shift, width) = place_fingers(&frame(&pts, mid), &g, span).unwrap();
+        let centre = add(mid, scale(TOP_DOWN[1], shift));
+        assert!((width - (span + 0.0035)).abs() < 1e-4, "{width}");
+        assert!((centre[0] - 0.00175).abs() < 1e-4, "{centre:?}");
+        assert!(no_point_in_gripper(&pts, centre, &g, width));
+        // Without the bump the opening is the cylinder's diameter.
+        let plain = cylinder_points(r);
+        let (s0, w0) = place_fingers(&frame(&plain, mid), &g, span).unwrap();
+        assert!((w0 - span).abs() < 1e-4 && s0.abs() < 1e-4, "{w0} {s0}");
+    }
+
+    #[test]
+    fn points_that_push_past_the_maximum_opening_or_into_the_palm_collide() {
+        let g = Gripper::load("piper").unwrap();
+        let r = 0.035;
+        let mid = [0.0, 0.0, -0.005];
+        let span = 2.0 * r;
+        let plain = cylinder_points(r);
+        assert!(place_fingers(&frame(&plain, mid), &g, span).is_some());
+        // A wall of points 12 mm beyond the +x contact, inside the finger's volume: clearing it
+        // needs 70 + 12 = 82 mm, more than the 80 mm maximum.
+        let mut pts = plain.clone();
+        for a in -8..=8 {
+            for b in -8..=8 {
+                pts.push([r + 0.012, a as f32 * 0.001, -0.01 + b as f32 * 0.001]);
+            }
+        }
+        assert!(place_fingers(&frame(&pts, mid), &g, span).is_none());
+        // Beyond the finger's outer face (35 + 3 + 10 mm) the same wall is no obstacle.
+        let mut pts = plain.clone();
+        for a in -8..=8 {
+            for b in -8..=8 {
+                pts.push([r + 0.0135, a as f32 * 0.001, -0.01 + b as f32 * 0.001]);
+            }
+        }
+        let (_, w) = place_fingers(&frame(&pts, mid), &g, span).unwrap();
+        assert!((w - span).abs() < 1e-4);
+        // A few points in the palm, above the cylinder: collision.
+        let mut pts = plain;
+        for a in 0..5 {
+            pts.push([0.0, 0.0, 0.03 + a as f32 * 0.001]);
+        }
+        assert!(place_fingers(&frame(&pts, mid), &g, span).is_none());
     }
 }
