@@ -1,5 +1,5 @@
 //! `rcvgrasp detect`: sensor data in, ranked collision-checked grasps out.
-use super::DEFAULT_WEIGHTS;
+use super::{PairingArg, DEFAULT_WEIGHTS};
 use anyhow::{bail, Context};
 use rcvgrasp_core::cloud::io::{
     apply_extrinsic, fuse, load_cloud, load_depth, load_extrinsic, load_intrinsics, LoadOptions,
@@ -60,7 +60,12 @@ pub struct Args {
     /// Grasps to output.
     #[arg(long, default_value_t = 10)]
     pub top: usize,
-    /// Score all ordered pairs (thesis protocol), not only the ones the gripper can span.
+    /// Candidate pairs: closing-line (each contact with the surfaces across its closing line) or
+    /// all-samples (pairs among the sampled contacts, the thesis).
+    #[arg(long, value_enum, default_value = "closing-line")]
+    pub pairing: PairingArg,
+    /// With --pairing all-samples: score all ordered pairs (thesis protocol), not only the ones
+    /// the gripper can span.
     #[arg(long)]
     pub all_pairs: bool,
     /// Patch extraction: extent (resampled to the training patch size) or nearest (thesis: 1024 NN).
@@ -187,6 +192,7 @@ pub fn config(a: &Args) -> anyhow::Result<DetectConfig> {
         },
         threshold: a.threshold,
         top_k: a.top,
+        pairing: a.pairing.into(),
         all_pairs: a.all_pairs,
         ..Default::default()
     })
@@ -223,8 +229,8 @@ fn print_table(d: &Detection) {
     }
     let s = &d.stats;
     println!(
-        "{} points → {} used; {} contacts, {} patches; {} of {} ordered pairs scored, {} graspable, {} after NMS, {} collision-free",
-        s.points_in, s.points_used, s.samples, s.patches, s.pairs_scored, s.pairs_total, s.pairs_graspable, s.after_nms, s.collision_free
+        "{} points → {} used; {} contacts, {} patches ({} closing-line partners); {} of {} ordered pairs scored, {} graspable, {} after NMS, {} of {} tried collision-free",
+        s.points_in, s.points_used, s.samples, s.patches, s.partners, s.pairs_scored, s.pairs_total, s.pairs_graspable, s.after_nms, s.collision_free, s.poses_tried
     );
 }
 

@@ -2,13 +2,14 @@
 //! model, the analytic scorer and the antipodal sampler, each on mesh-sampled and rendered two-view
 //! clouds — plus ACRONYM agreement; writes `report.md`, `report.json` and PNG figures. The measuring
 //! lives in `rcvgrasp_core::evaluation`; this file orchestrates and writes files.
-use super::{progress_bar, DEFAULT_WEIGHTS};
+use super::{progress_bar, PairingArg, DEFAULT_WEIGHTS};
 use crate::plots::{cloud_picture, grouped_bars, histograms, line_panels, Series};
 use anyhow::{bail, Context};
 use plotters::style::RGBColor;
 use rcvgrasp_core::cloud::io::{load_mesh, Units};
 use rcvgrasp_core::detect::gripper::Gripper;
 use rcvgrasp_core::detect::output::marker_points_coloured;
+use rcvgrasp_core::detect::pairing::Pairing;
 use rcvgrasp_core::evaluation::summary::{ObjectReport, REPORT_SCHEMA, THESIS_FRACTION_GRASPABLE};
 use rcvgrasp_core::evaluation::{
     acronym_patches, agreement, evaluate_method, means, mesh_cloud, mu_key, rendered_cloud,
@@ -50,7 +51,7 @@ pub struct Args {
     /// Gripper preset (piper, franka, robotiq-2f85) or a TOML file.
     #[arg(long, default_value = "piper")]
     pub gripper: String,
-    /// Contact centres per cloud (thesis: 200); all ordered pairs are scored.
+    /// Contact centres per cloud (thesis: 200).
     #[arg(long, default_value_t = 200)]
     pub samples: usize,
     /// Points sampled from each mesh for the mesh cloud.
@@ -65,6 +66,10 @@ pub struct Args {
     pub quick: bool,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Candidate pairs of the model and analytic methods: closing-line or all-samples (the
+    /// thesis' all ordered pairs among the samples).
+    #[arg(long, value_enum, default_value = "closing-line")]
+    pub pairing: PairingArg,
 }
 
 /// Mesh files under `dir`, recursively, sorted by path.
@@ -129,6 +134,13 @@ fn rgb(c: [u8; 3]) -> RGBColor {
     RGBColor(c[0], c[1], c[2])
 }
 
+fn pairing_note(p: Pairing) -> &'static str {
+    match p {
+        Pairing::ClosingLine => "pairs `closing-line`: each contact with the surfaces its closing line (inward patch normal, 2.5 mm cylinder) crosses within the gripper's opening whose normal opposes it within 45°, a patch cut at each",
+        Pairing::AllSamples => "pairs `all-samples`: all ordered pairs of the sampled contacts scored (the thesis)",
+    }
+}
+
 /// The protocol's definitions, written into both reports.
 fn protocol_notes(
     cfg: &ProtocolConfig,
@@ -139,8 +151,8 @@ fn protocol_notes(
     let n = &sensor.noise;
     vec![
         format!(
-            "Thesis protocol per cloud: {} contact centres (farthest-point sampling), a 20 mm Extent patch at each, all ordered pairs scored (`all_pairs`), threshold {}, NMS (METHOD §5, β = 0.5), top {} collision-free grasps for gripper `{}` ({:.0}–{:.0} mm).",
-            cfg.detect.samples, cfg.detect.threshold, cfg.detect.top_k, gripper.name, gripper.min_opening_m * 1e3, gripper.max_opening_m * 1e3
+            "Protocol per cloud: {} contact centres (farthest-point sampling), a 20 mm Extent patch at each, {}, threshold {}, NMS (METHOD §5, β = 0.5), top {} collision-free grasps for gripper `{}` ({:.0}–{:.0} mm), the jaws opened to clear every cloud point under the pads (+ 3 mm).",
+            cfg.detect.samples, pairing_note(cfg.detect.pairing), cfg.detect.threshold, cfg.detect.top_k, gripper.name, gripper.min_opening_m * 1e3, gripper.max_opening_m * 1e3
         ),
         format!("Clouds: `mesh` = {mesh_points} area-uniform mesh samples with the mesh's outward normals; `rendered` = two opposing ray-cast depth views ({}×{}, f = {} px, {:.2} m away, 15° up), noise σ(z) = {:.1} mm + {:.1} mm/m²·z², dropout beyond {}° incidence, {} mm quantisation, fused in the mesh frame; its normals are estimated by `detect` (PCA, k = 30) and oriented toward the viewpoints.",
             sensor.width, sensor.height, sensor.fx, sensor.distance, n.sigma * 1e3, n.sigma_quadratic * 1e3, n.grazing_dropout_deg, n.quantisation.map_or(0.0, |q| q * 1e3)),
@@ -650,6 +662,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mut cfg = ProtocolConfig::default();
     cfg.detect.samples = a.samples;
     cfg.detect.seed = a.seed;
+    cfg.detect.pairing = a.pairing.into();
     let mut mesh_points = a.mesh_points;
     if a.quick {
         cfg.detect.samples = a.samples.min(60);

@@ -6,7 +6,27 @@ pub mod render;
 pub mod synth;
 pub mod train;
 
+use rcvgrasp_core::detect::pairing::Pairing;
 use rcvgrasp_core::GraspConstraints;
+
+/// `--pairing`: how candidate pairs of contacts are formed.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PairingArg {
+    /// Each sampled contact with the surfaces its closing line crosses within the gripper's
+    /// opening (partner patches cut there).
+    ClosingLine,
+    /// Ordered pairs among the sampled contacts only (the thesis).
+    AllSamples,
+}
+
+impl From<PairingArg> for Pairing {
+    fn from(p: PairingArg) -> Self {
+        match p {
+            PairingArg::ClosingLine => Pairing::ClosingLine,
+            PairingArg::AllSamples => Pairing::AllSamples,
+        }
+    }
+}
 
 /// Grasp-constraint flags shared by the commands that generate or judge pairs.
 #[derive(clap::Args, Clone, Debug)]

@@ -1,11 +1,13 @@
-//! Detection on a real point cloud, stage by stage: contact sampling, patch extraction, pair
-//! scoring, NMS, grasp poses (DESIGN.md data flow).
+//! Detection on a real point cloud, stage by stage: contact sampling, patch extraction, pairing,
+//! pair scoring, NMS, grasp poses (DESIGN.md data flow).
 pub mod extract;
 pub mod gripper;
 pub mod nms;
 pub mod output;
+pub mod pairing;
 pub mod pipeline;
 pub mod pose;
 pub mod sampling;
 
 pub use extract::{ExtractMode, PatchExtractor};
+pub use pairing::Pairing;

@@ -2,6 +2,7 @@
 use super::extract::{ExtractMode, PatchExtractor};
 use super::gripper::Gripper;
 use super::nms::{suppress, Candidate};
+use super::pairing::{closing_line_partners, Pairing};
 use super::pose::{grasp_pose, GraspPose};
 use super::sampling::{sample_centres, Sampling};
 use crate::cloud::index::CloudIndex;
@@ -86,7 +87,10 @@ pub struct DetectConfig {
     pub beta: f32,
     pub radius_k: usize,
     pub top_k: usize,
-    /// Score every ordered pair (the thesis protocol) instead of only those the gripper spans.
+    /// How candidate pairs are formed: along each contact's closing line, or among the samples.
+    pub pairing: Pairing,
+    /// With [`Pairing::AllSamples`]: score every ordered pair (the thesis protocol) instead of
+    /// only those the gripper spans. (Closing-line pairs are always within the gripper's range.)
     pub all_pairs: bool,
     pub approach_steps: usize,
 }
@@ -103,6 +107,7 @@ impl Default for DetectConfig {
             beta: 0.5,
             radius_k: 1024,
             top_k: 10,
+            pairing: Pairing::default(),
             all_pairs: false,
             approach_steps: 24,
         }
@@ -116,8 +121,12 @@ pub struct Grasp {
     pub position: P3,
     pub rotation: [[f32; 3]; 3],
     pub quaternion: [f32; 4],
+    /// Jaw opening: the cloud's extent under the pads along the closing axis (see
+    /// [`super::pose::place_fingers`]); at least the distance between the contacts.
     pub width: f32,
     pub approach: P3,
+    /// The pair the scorer judged (patch centres). When other surface under the pads bulges
+    /// past them, the jaws first meet it instead (the opening then exceeds their distance).
     pub contacts: [P3; 2],
     pub contact_normals: [P3; 2],
 }
@@ -157,11 +166,18 @@ pub struct DetectStats {
     pub points_in: usize,
     pub points_used: usize,
     pub samples: usize,
+    /// Patches cut: at the sampled contacts, plus at their closing-line partners.
     pub patches: usize,
+    /// Closing-line partner patches (0 with [`Pairing::AllSamples`]).
+    pub partners: usize,
+    /// Candidate pairs: all ordered pairs of sampled patches, or the closing-line pairs.
     pub pairs_total: usize,
     pub pairs_scored: usize,
     pub pairs_graspable: usize,
     pub after_nms: usize,
+    /// NMS survivors the pose search was run on (it stops once `top_k` grasps are found):
+    /// `poses_tried − collision_free` were lost to collision or to the maximum opening.
+    pub poses_tried: usize,
     pub collision_free: usize,
     pub timings_ms: BTreeMap<String, f64>,
 }
@@ -238,8 +254,7 @@ pub fn detect(
         .zip(&outward)
         .filter_map(|(&i, &n)| extractor.extract_oriented(&c, &index, i, n).map(|p| (i, p)))
         .collect();
-    let (idx, patches): (Vec<usize>, Vec<Patch>) = cut.into_iter().unzip();
-    stats.patches = patches.len();
+    let (mut idx, mut patches): (Vec<usize>, Vec<Patch>) = cut.into_iter().unzip();
     if patches.len() < 2 {
         return Err(CoreError::Input(format!(
             "only {} of {} sampled contacts have enough surface around them for a {:.0} mm patch",
@@ -248,27 +263,62 @@ pub fn detect(
             spec.side * 1e3
         )));
     }
-    let centres: Vec<P3> = patches.iter().map(|p| p.centre(spec)).collect();
+    let n = patches.len();
+    let mut centres: Vec<P3> = patches.iter().map(|p| p.centre(spec)).collect();
+    clock.lap("patches");
+    let pairs: Vec<(usize, usize)> = match cfg.pairing {
+        Pairing::AllSamples => {
+            stats.pairs_total = n * (n - 1);
+            // The gripper spans contacts between its openings (with a patch of slack for
+            // estimation error).
+            let slack = spec.side / 4.0;
+            (0..n)
+                .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+                .filter(|&(i, j)| {
+                    let d = norm(sub(centres[j], centres[i]));
+                    cfg.all_pairs
+                        || (d >= gripper.min_opening_m - slack
+                            && d <= gripper.max_opening_m + slack)
+                })
+                .collect()
+        }
+        Pairing::ClosingLine => {
+            // Each contact's closing line starts at its patch centre along the patch plane's
+            // inward normal: the pad-sized plane is the face a jaw would press on.
+            let contacts: Vec<(P3, P3)> = centres
+                .iter()
+                .zip(&patches)
+                .map(|(&c, p)| (c, p.plane_normal()))
+                .collect();
+            let found = closing_line_partners(
+                &c,
+                &index,
+                &contacts,
+                &extractor,
+                gripper,
+                cfg.preprocess.normal_k,
+            );
+            stats.partners = found.patches.len();
+            centres.extend(found.patches.iter().map(|p| p.centre(spec)));
+            idx.extend(&found.points);
+            patches.extend(found.patches);
+            stats.pairs_total = found.pairs.len();
+            found.pairs.iter().map(|&(k, m)| (k, n + m)).collect()
+        }
+    };
+    stats.patches = patches.len();
     let radii: Vec<f32> = idx
         .iter()
         .map(|&i| index.kth_distance(&c.points[i], cfg.radius_k))
         .collect();
-    clock.lap("patches");
+    clock.lap("pairing");
 
-    let n = patches.len();
-    stats.pairs_total = n * (n - 1);
-    // The gripper spans contacts between its openings (with a patch of slack for estimation error).
-    let slack = spec.side / 4.0;
-    let pairs: Vec<(usize, usize)> = (0..n)
-        .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-        .filter(|&(i, j)| {
-            let d = norm(sub(centres[j], centres[i]));
-            cfg.all_pairs
-                || (d >= gripper.min_opening_m - slack && d <= gripper.max_opening_m + slack)
-        })
-        .collect();
     stats.pairs_scored = pairs.len();
-    let scores = scorer.score_candidates(&patches, &pairs)?;
+    let scores = if pairs.is_empty() {
+        Vec::new()
+    } else {
+        scorer.score_candidates(&patches, &pairs)?
+    };
     clock.lap("scoring");
 
     let graspable: Vec<Candidate> = pairs
@@ -289,6 +339,7 @@ pub fn detect(
         if grasps.len() >= cfg.top_k {
             break;
         }
+        stats.poses_tried += 1;
         let (c1, c2) = (centres[cand.i], centres[cand.j]);
         let preferred = preferred_approach(&c, scale(add(c1, c2), 0.5), centroid, had_normals);
         if let Some(p) = grasp_pose(

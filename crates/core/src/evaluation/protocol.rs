@@ -24,10 +24,12 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-/// Everything the protocol fixes. The default is the thesis protocol.
+/// Everything the protocol fixes. The default is the thesis protocol, except for the pairing
+/// (the detector's default, [`crate::detect::pairing::Pairing`]; `all_pairs` applies to the
+/// thesis' all-samples pairing).
 #[derive(Clone, Debug)]
 pub struct ProtocolConfig {
-    /// 200 samples, all ordered pairs, threshold 0.5, top 10 grasps.
+    /// 200 samples, all ordered pairs (with all-samples pairing), threshold 0.5, top 10 grasps.
     pub detect: DetectConfig,
     /// Constraints of the analytic validity check.
     pub constraints: GraspConstraints,
