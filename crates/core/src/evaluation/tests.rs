@@ -2,6 +2,7 @@
 //! the Piper gripper, the 120 mm pair does not.
 use super::*;
 use crate::detect::gripper::Gripper;
+use crate::detect::pairing::Pairing;
 use crate::objects::primitives::box_mesh;
 use crate::scorer::AnalyticScorer;
 use crate::{GraspConstraints, PatchSpec};
@@ -19,7 +20,9 @@ fn analytic_scorer_on_a_box_keeps_valid_grasps() {
     let mesh = box_mesh([0.01, -0.02, 0.06], [0.025, 0.035, 0.06]);
     let gripper = Gripper::load("piper").unwrap();
     let spec = PatchSpec::default();
-    let cfg = small_protocol();
+    // The thesis protocol: all ordered pairs among the samples.
+    let mut cfg = small_protocol();
+    cfg.detect.pairing = Pairing::AllSamples;
     let truth = MeshTruth::new(&mesh, &gripper, &cfg, 7).unwrap();
     let cloud = mesh_cloud(&mesh, 40_000, 7).unwrap();
     let scorer = AnalyticScorer::new(spec, GraspConstraints::default());
@@ -123,4 +126,47 @@ fn rendered_box_cloud_sees_both_sides() {
     assert!(c.points.iter().any(|p| p[0] < -0.024) && c.points.iter().any(|p| p[0] > 0.024));
     assert!(thesis_row("003_cracker_box").is_some_and(|r| r.kept == 125));
     assert!(thesis_row("ape").is_none());
+}
+
+#[test]
+fn closing_line_pairs_on_a_box_are_opposite_faces_and_hold() {
+    let mesh = box_mesh([0.01, -0.02, 0.06], [0.025, 0.035, 0.06]);
+    let gripper = Gripper::load("piper").unwrap();
+    let spec = PatchSpec::default();
+    let mut cfg = small_protocol();
+    cfg.detect.pairing = Pairing::ClosingLine;
+    let truth = MeshTruth::new(&mesh, &gripper, &cfg, 7).unwrap();
+    let cloud = mesh_cloud(&mesh, 40_000, 7).unwrap();
+    let scorer = AnalyticScorer::new(spec, GraspConstraints::default());
+    let r = evaluate_method(
+        &cloud,
+        CloudKind::Mesh,
+        &truth,
+        &Method::Scorer(&scorer),
+        &spec,
+        &gripper,
+        &cfg,
+    )
+    .unwrap();
+    // Contacts on the 50 and 70 mm face pairs find a partner; those across 120 mm none.
+    let pairs = r.pairs_scored.unwrap();
+    assert!(
+        pairs > 10 && pairs < 60,
+        "{pairs} closing-line pairs for 60 contacts"
+    );
+    assert!(r.after_nms.unwrap() >= 2);
+    let v = r.analytic_validity.percent.unwrap();
+    assert!(v >= 90.0, "analytic validity {v} %");
+    assert!(!r.grasps.is_empty());
+    assert_eq!(r.precision(1, HEADLINE_MU).unwrap(), 1.0);
+    let valid = r
+        .grasps
+        .iter()
+        .filter(|g| g.check.valid(HEADLINE_MU))
+        .count();
+    assert!(
+        valid * 10 >= r.grasps.len() * 8,
+        "{valid} of {}",
+        r.grasps.len()
+    );
 }
