@@ -317,7 +317,24 @@ pub fn detect(
     let scores = if pairs.is_empty() {
         Vec::new()
     } else {
-        scorer.score_candidates(&patches, &pairs)?
+        // Only the patches in some pair go to the scorer, which may prepare every patch it gets
+        // (with closing-line pairing, contacts without a partner are in no pair).
+        let mut slot = vec![usize::MAX; patches.len()];
+        let mut used: Vec<Patch> = Vec::new();
+        let local: Vec<(usize, usize)> = pairs
+            .iter()
+            .map(|&(i, j)| {
+                let mut at = |k: usize| {
+                    if slot[k] == usize::MAX {
+                        slot[k] = used.len();
+                        used.push(patches[k].clone());
+                    }
+                    slot[k]
+                };
+                (at(i), at(j))
+            })
+            .collect();
+        scorer.score_candidates(&used, &local)?
     };
     clock.lap("scoring");
 
