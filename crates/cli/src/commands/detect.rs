@@ -1,5 +1,5 @@
 //! `rcvgrasp detect`: sensor data in, ranked collision-checked grasps out.
-use super::{bounds, ScorerArgs};
+use super::{bounds, PairingArg, ScorerArgs};
 use anyhow::{bail, Context};
 use rcvgrasp_core::cloud::io::{
     apply_extrinsic, fuse, load_cloud, load_depth, load_extrinsic, load_intrinsics, LoadOptions,
@@ -55,7 +55,12 @@ pub struct Args {
     /// Grasps to output (1–1 000).
     #[arg(long, default_value_t = 10, value_parser = bounds::top)]
     pub top: usize,
-    /// Score all ordered pairs (thesis protocol), not only the ones the gripper can span.
+    /// Candidate pairs: closing-line (each contact with the surfaces across its closing line) or
+    /// all-samples (pairs among the sampled contacts, the thesis).
+    #[arg(long, value_enum, default_value = "closing-line")]
+    pub pairing: PairingArg,
+    /// With --pairing all-samples: score all ordered pairs (thesis protocol), not only the ones
+    /// the gripper can span.
     #[arg(long)]
     pub all_pairs: bool,
     /// Patch extraction: extent (resampled to the training patch size) or nearest (thesis: 1024 NN).
@@ -176,6 +181,7 @@ pub fn config(a: &Args) -> anyhow::Result<DetectConfig> {
         },
         threshold: a.threshold,
         top_k: a.top,
+        pairing: a.pairing.into(),
         all_pairs: a.all_pairs,
         ..Default::default()
     })
@@ -204,8 +210,8 @@ fn print_table(d: &Detection) {
     }
     let s = &d.stats;
     println!(
-        "{} points → {} used; {} contacts, {} patches; {} of {} ordered pairs scored, {} graspable, {} after NMS, {} collision-free",
-        s.points_in, s.points_used, s.samples, s.patches, s.pairs_scored, s.pairs_total, s.pairs_graspable, s.after_nms, s.collision_free
+        "{} points → {} used; {} contacts, {} patches ({} closing-line partners); {} of {} ordered pairs scored, {} graspable, {} after NMS, {} of {} tried collision-free",
+        s.points_in, s.points_used, s.samples, s.patches, s.partners, s.pairs_scored, s.pairs_total, s.pairs_graspable, s.after_nms, s.collision_free, s.poses_tried
     );
 }
 
