@@ -18,16 +18,20 @@ use std::time::Instant;
 /// Weights built into the binary, so every command works from any folder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ShippedModel {
+    /// Trained on contact-mechanics labels (friction cone μ = 0.35 at the pads' first touch,
+    /// stable under slip, 5–150 mm): the default (`weights/MODEL_CARD.md`).
+    Mechanics,
     /// The thesis reproduction: trained on the thesis' constraint labels (99.8 % on the
-    /// reference test set; `weights/MODEL_CARD.md`).
+    /// reference test set).
     Thesis,
 }
 
 impl ShippedModel {
-    pub const ALL: [ShippedModel; 1] = [ShippedModel::Thesis];
+    pub const ALL: [ShippedModel; 2] = [ShippedModel::Mechanics, ShippedModel::Thesis];
 
     pub fn name(self) -> &'static str {
         match self {
+            ShippedModel::Mechanics => "mechanics",
             ShippedModel::Thesis => "thesis",
         }
     }
@@ -35,6 +39,10 @@ impl ShippedModel {
     /// The safetensors bytes built into the binary.
     pub fn bytes(self) -> &'static [u8] {
         match self {
+            ShippedModel::Mechanics => include_bytes!(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../weights/mechanics.safetensors"
+            )),
             ShippedModel::Thesis => include_bytes!(concat!(
                 env!("CARGO_MANIFEST_DIR"),
                 "/../../weights/thesis.safetensors"
@@ -46,6 +54,8 @@ impl ShippedModel {
 pub struct LearnedScorer {
     fast: FastNet,
     header: WeightsHeader,
+    /// What reports call this scorer (`model` unless renamed to tell two models apart).
+    name: String,
 }
 
 /// Where the time of one [`LearnedScorer::score_prepared`] call went.
@@ -59,7 +69,11 @@ impl LearnedScorer {
     /// A network from a validated header and its tensors.
     pub fn from_parts(header: WeightsHeader, tensors: &Tensors) -> Result<Self> {
         let fast = FastNet::from_tensors(&header.net, &header.spec, tensors)?;
-        Ok(Self { fast, header })
+        Ok(Self {
+            fast,
+            header,
+            name: "model".into(),
+        })
     }
 
     /// Safetensors bytes; `source` names them in errors.
@@ -80,6 +94,12 @@ impl LearnedScorer {
             model.bytes(),
             &format!("built-in `{}` weights", model.name()),
         )
+    }
+
+    /// The same scorer under another name in reports (e.g. `thesis model` beside `model`).
+    pub fn named(mut self, name: impl Into<String>) -> Self {
+        self.name = name.into();
+        self
     }
 
     pub fn header(&self) -> &WeightsHeader {
@@ -159,7 +179,7 @@ impl LearnedScorer {
 
 impl PairScorer for LearnedScorer {
     fn name(&self) -> &str {
-        "model"
+        &self.name
     }
     fn patch_spec(&self) -> PatchSpec {
         *self.spec()

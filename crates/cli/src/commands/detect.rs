@@ -55,9 +55,9 @@ pub struct Args {
     /// Grasps to output (1–1 000).
     #[arg(long, default_value_t = 10, value_parser = bounds::top)]
     pub top: usize,
-    /// Candidate pairs: closing-line (each contact with the surfaces across its closing line) or
-    /// all-samples (pairs among the sampled contacts, the thesis).
-    #[arg(long, value_enum, default_value = "closing-line")]
+    /// Candidate pairs: both (default: the union of the two), closing-line (each contact with the
+    /// surfaces across its closing line) or all-samples (pairs among the sampled contacts, the thesis).
+    #[arg(long, value_enum, default_value = "both")]
     pub pairing: PairingArg,
     /// With --pairing all-samples: score all ordered pairs (thesis protocol), not only the ones
     /// the gripper can span.

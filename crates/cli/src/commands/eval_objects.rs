@@ -2,7 +2,7 @@
 //! model, the analytic scorer and the antipodal sampler, each on mesh-sampled and rendered two-view
 //! clouds — plus ACRONYM agreement; writes `report.md`, `report.json` and PNG figures. The measuring
 //! lives in `rcvgrasp_core::evaluation`; this file orchestrates and writes files.
-use super::{progress_bar, ModelArgs, PairingArg};
+use super::{progress_bar, ModelArgs, ModelChoice, PairingArg};
 use crate::plots::{cloud_picture, grouped_bars, histograms, line_panels, Series};
 use anyhow::{bail, Context};
 use plotters::style::RGBColor;
@@ -21,6 +21,7 @@ use rcvgrasp_core::mesh::TriMesh;
 use rcvgrasp_core::objects::load_acronym_npy;
 use rcvgrasp_core::scorer::{AnalyticScorer, PairScorer};
 use rcvgrasp_core::{GraspConstraints, PatchSpec};
+use rcvgrasp_model::{LearnedScorer, ShippedModel};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -65,9 +66,9 @@ pub struct Args {
     pub quick: bool,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Candidate pairs of the model and analytic methods: closing-line or all-samples (the
-    /// thesis' all ordered pairs among the samples).
-    #[arg(long, value_enum, default_value = "closing-line")]
+    /// Candidate pairs: both (default: the union of the two), closing-line (each contact with the
+    /// surfaces across its closing line) or all-samples (pairs among the sampled contacts, the thesis).
+    #[arg(long, value_enum, default_value = "both")]
     pub pairing: PairingArg,
 }
 
@@ -129,8 +130,9 @@ fn rgb(c: [u8; 3]) -> RGBColor {
 
 fn pairing_note(p: Pairing) -> &'static str {
     match p {
-        Pairing::ClosingLine => "pairs `closing-line`: each contact with the surfaces its closing line (inward patch normal, 2.5 mm cylinder) crosses within the gripper's opening whose normal opposes it within 45°, a patch cut at each",
-        Pairing::AllSamples => "pairs `all-samples`: all ordered pairs of the sampled contacts scored (the thesis)",
+        Pairing::ClosingLine => "pairs `closing-line`: each contact with the surfaces its closing line (inward patch normal; 2.5 mm cylinder widening into a 19.3° cone, the training labels' friction cone) crosses within the gripper's opening whose normal opposes it within 45°, a patch cut at each",
+        Pairing::AllSamples => "pairs `all-samples`: all ordered pairs of the sampled contacts within the gripper's opening scored (the thesis)",
+        Pairing::Both => "pairs `both`: the ordered pairs of the sampled contacts within the gripper's opening (the thesis) and each contact with its closing-line partners (inward patch normal; 2.5 mm cylinder widening into a 19.3° cone; partner normal opposing within 45°)",
     }
 }
 
@@ -236,22 +238,23 @@ fn evaluate_object(
             }
         }
     }
-    plot_object(&report, out)?;
+    let names: Vec<String> = methods.iter().map(|m| m.name()).collect();
+    plot_object(&report, &names, out)?;
     Ok(report)
 }
 
 /// Per-object precision bars (μ = 0.5) and pair-score histograms.
-fn plot_object(o: &ObjectReport, out: &Path) -> anyhow::Result<()> {
+fn plot_object(o: &ObjectReport, methods: &[String], out: &Path) -> anyhow::Result<()> {
     // Groups are k (grouped_bars labels every other group: P@5 is the unlabelled middle one),
     // bars are method × cloud.
     let labels: Vec<String> = [1, 5, 10].iter().map(|k| format!("P@{k}")).collect();
     let names: Vec<String> = CloudKind::ALL
         .iter()
-        .flat_map(|c| ["model", "analytic", "antipodal"].map(|m| format!("{m} ({})", c.name())))
+        .flat_map(|c| methods.iter().map(move |m| format!("{m} ({})", c.name())))
         .collect();
     let series: Vec<(&str, Vec<f64>)> = CloudKind::ALL
         .iter()
-        .flat_map(|&c| ["model", "analytic", "antipodal"].map(|m| (c, m)))
+        .flat_map(|&c| methods.iter().map(move |m| (c, m.as_str())))
         .zip(&names)
         .map(|((c, m), n)| {
             let v = [1, 5, 10]
@@ -656,11 +659,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let sensor = SensorSetup::default();
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
 
-    let methods = [
-        Method::Scorer(&model),
-        Method::Scorer(&analytic),
-        Method::Antipodal,
-    ];
+    // The thesis reproduction runs beside any other model, so the report shows what changed.
+    let thesis = match (&a.model.weights, a.model.model) {
+        (None, ModelChoice::Thesis) => None,
+        _ => Some(LearnedScorer::shipped(ShippedModel::Thesis)?.named("thesis model")),
+    };
+    let mut methods = vec![Method::Scorer(&model)];
+    if let Some(t) = &thesis {
+        methods.push(Method::Scorer(t));
+    }
+    methods.extend([Method::Scorer(&analytic), Method::Antipodal]);
     let steps_per_mesh = 1 + CloudKind::ALL.len() * methods.len();
     let bar = progress_bar((meshes.len() * steps_per_mesh) as u64, "eval-objects");
     let mut objects = Vec::new();
@@ -694,7 +702,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let (acronym_rows, acronym_note) = match &acronym_dir {
         Some(dir) => {
             eprintln!("ACRONYM agreement on {} …", dir.display());
-            match acronym(dir, &[&model, &analytic], &spec, a.quick, a.seed, &a.out) {
+            let mut scorers: Vec<&dyn PairScorer> = vec![&model];
+            if let Some(t) = &thesis {
+                scorers.push(t);
+            }
+            scorers.push(&analytic);
+            match acronym(dir, &scorers, &spec, a.quick, a.seed, &a.out) {
                 Ok((rows, note)) => (rows, Some(note)),
                 // An explicitly requested folder that cannot be read is an error; the default one
                 // is optional.

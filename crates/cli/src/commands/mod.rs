@@ -21,6 +21,8 @@ pub enum PairingArg {
     ClosingLine,
     /// Ordered pairs among the sampled contacts only (the thesis).
     AllSamples,
+    /// Both: pairs among the samples and each sample with its closing-line partners.
+    Both,
 }
 
 impl From<PairingArg> for Pairing {
@@ -28,6 +30,7 @@ impl From<PairingArg> for Pairing {
         match p {
             PairingArg::ClosingLine => Pairing::ClosingLine,
             PairingArg::AllSamples => Pairing::AllSamples,
+            PairingArg::Both => Pairing::Both,
         }
     }
 }
@@ -74,13 +77,16 @@ pub enum ScorerKind {
 /// Built-in weights (`--weights FILE` overrides).
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ModelChoice {
-    /// The thesis reproduction (thesis constraint labels).
+    /// Trained on contact-mechanics labels (friction cone μ = 0.35, slip-stable contacts, 5–150 mm).
+    Mechanics,
+    /// The thesis reproduction (the thesis' constraint labels: 20–80 mm, 8°, 10 mm).
     Thesis,
 }
 
 impl ModelChoice {
-    fn shipped(self) -> ShippedModel {
+    pub fn shipped(self) -> ShippedModel {
         match self {
+            ModelChoice::Mechanics => ShippedModel::Mechanics,
             ModelChoice::Thesis => ShippedModel::Thesis,
         }
     }
@@ -90,7 +96,7 @@ impl ModelChoice {
 #[derive(clap::Args, Clone, Debug)]
 pub struct ModelArgs {
     /// Built-in weights of the learned scorer.
-    #[arg(long, value_enum, default_value_t = ModelChoice::Thesis)]
+    #[arg(long, value_enum, default_value_t = ModelChoice::Mechanics)]
     pub model: ModelChoice,
     /// A weights file (.safetensors) instead of the built-in weights.
     #[arg(long)]

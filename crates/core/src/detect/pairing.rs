@@ -11,6 +11,11 @@
 //!   should stay well below the 10 mm lateral offset the grasp definition tolerates (METHOD §1) and
 //!   the 20 mm patch, so that the partner found is the surface under the same pad (the patch cut
 //!   at the crossing re-centres the pair within 2.5 mm of the line).
+//! - [`SEARCH_CONE_DEG`] (19.3°): beyond the cylinder, the search widens with distance into a cone
+//!   of half-angle atan 0.35, the friction cone of the training labels: every far-side point the
+//!   jaw force could be aimed at while staying inside the contact's friction cone is a candidate.
+//!   It also absorbs the error of normals estimated on noisy clouds (a few degrees), which tilts
+//!   a thin line off the opposite surface on rendered and fused sensor clouds.
 //! - [`CROSSING_GAP`] (3 mm): points in the cylinder are sorted along the line and split into
 //!   distinct surface crossings wherever consecutive points are farther apart than this. Within
 //!   one crossing consecutive points lie less than one cloud spacing (≤ 1 mm voxels, ~2 mm over a
@@ -37,14 +42,21 @@ use std::collections::BTreeMap;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Pairing {
     /// Each sampled contact with the surface crossings on its closing line (this module).
-    #[default]
     ClosingLine,
     /// Ordered pairs among the sampled contacts only (the thesis).
     AllSamples,
+    /// Both: the thesis' pairs among the samples and each sample with its closing-line partners.
+    /// The default: on the dev meshes it returned more valid grasps than either alone, for every
+    /// scorer and both clouds (`docs/eval-objects`).
+    #[default]
+    Both,
 }
 
 /// Radius of the cylinder around a closing line (m); see the module doc.
 pub const LINE_RADIUS: f32 = 0.0025;
+/// Half-angle of the search cone around the closing line (degrees): atan of the training labels'
+/// μ = 0.35; see the module doc.
+pub const SEARCH_CONE_DEG: f32 = 19.3;
 /// Gap along the line that separates two surface crossings (m); see the module doc.
 pub const CROSSING_GAP: f32 = 0.003;
 /// Largest angle between a partner's outward normal and the contact's inward normal (degrees).
@@ -60,8 +72,9 @@ pub struct Crossing {
 }
 
 /// Surface crossings of the line from `origin` along unit `dir` whose nearest point lies at
-/// `t ∈ [t_min, t_max]`, nearest first. Points within `radius` of the line with `t ∈ [0, t_max +
-/// gap]` are sorted by `t` and split where consecutive ones are more than `gap` apart.
+/// `t ∈ [t_min, t_max]`, nearest first. Points within `radius + t·cone_tan` of the line with
+/// `t ∈ [0, t_max + gap]` are sorted by `t` and split where consecutive ones are more than `gap`
+/// apart; each crossing is represented by its point nearest the line.
 pub fn crossings(
     points: &[P3],
     index: &CloudIndex,
@@ -69,12 +82,14 @@ pub fn crossings(
     dir: P3,
     (t_min, t_max): (f32, f32),
     radius: f32,
+    cone_tan: f32,
     gap: f32,
 ) -> Vec<Crossing> {
     let reach = t_max + gap;
-    // The sphere around the segment's middle that holds the whole cylinder.
+    // The sphere around the segment's middle that holds the whole widened cylinder.
     let mid = add(origin, scale(dir, reach / 2.0));
-    let ball = ((reach / 2.0).powi(2) + radius * radius).sqrt();
+    let widest = radius + reach * cone_tan;
+    let ball = ((reach / 2.0).powi(2) + widest * widest).sqrt();
     let mut along: Vec<(f32, f32, usize)> = index
         .within(&mid, ball)
         .into_iter()
@@ -82,7 +97,7 @@ pub fn crossings(
             let d = sub(points[i], origin);
             let t = dot(d, dir);
             let lateral = norm(sub(d, scale(dir, t)));
-            (t >= 0.0 && t <= reach && lateral <= radius).then_some((t, lateral, i))
+            (t >= 0.0 && t <= reach && lateral <= radius + t * cone_tan).then_some((t, lateral, i))
         })
         .collect();
     along.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
@@ -144,6 +159,7 @@ pub fn closing_line_partners(
                 scale(n, -1.0),
                 range,
                 LINE_RADIUS,
+                SEARCH_CONE_DEG.to_radians().tan(),
                 CROSSING_GAP,
             )
         })
@@ -344,6 +360,7 @@ mod tests {
             [1.0, 0.0, 0.0],
             (0.0, 0.1),
             0.0025,
+            0.0,
             0.003,
         );
         let ts: Vec<f32> = all.iter().map(|x| x.t).collect();
@@ -355,6 +372,7 @@ mod tests {
             [1.0, 0.0, 0.0],
             (0.02, 0.08),
             0.0025,
+            0.0,
             0.003,
         );
         assert_eq!(ranged.len(), 1);

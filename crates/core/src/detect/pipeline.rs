@@ -266,46 +266,47 @@ pub fn detect(
     let n = patches.len();
     let mut centres: Vec<P3> = patches.iter().map(|p| p.centre(spec)).collect();
     clock.lap("patches");
-    let pairs: Vec<(usize, usize)> = match cfg.pairing {
-        Pairing::AllSamples => {
-            stats.pairs_total = n * (n - 1);
-            // The gripper spans contacts between its openings (with a patch of slack for
-            // estimation error).
-            let slack = spec.side / 4.0;
-            (0..n)
-                .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-                .filter(|&(i, j)| {
-                    let d = norm(sub(centres[j], centres[i]));
-                    cfg.all_pairs
-                        || (d >= gripper.min_opening_m - slack
-                            && d <= gripper.max_opening_m + slack)
-                })
-                .collect()
-        }
-        Pairing::ClosingLine => {
-            // Each contact's closing line starts at its patch centre along the patch plane's
-            // inward normal: the pad-sized plane is the face a jaw would press on.
-            let contacts: Vec<(P3, P3)> = centres
-                .iter()
-                .zip(&patches)
-                .map(|(&c, p)| (c, p.plane_normal()))
-                .collect();
-            let found = closing_line_partners(
-                &c,
-                &index,
-                &contacts,
-                &extractor,
-                gripper,
-                cfg.preprocess.normal_k,
-            );
-            stats.partners = found.patches.len();
-            centres.extend(found.patches.iter().map(|p| p.centre(spec)));
-            idx.extend(&found.points);
-            patches.extend(found.patches);
-            stats.pairs_total = found.pairs.len();
-            found.pairs.iter().map(|&(k, m)| (k, n + m)).collect()
-        }
+    // Ordered pairs among the sampled contacts that the gripper spans (the thesis), with a patch
+    // of slack for estimation error.
+    let slack = spec.side / 4.0;
+    let sample_pairs = |centres: &[P3]| -> Vec<(usize, usize)> {
+        (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .filter(|&(i, j)| {
+                let d = norm(sub(centres[j], centres[i]));
+                cfg.all_pairs
+                    || (d >= gripper.min_opening_m - slack && d <= gripper.max_opening_m + slack)
+            })
+            .collect()
     };
+    let mut pairs: Vec<(usize, usize)> = Vec::new();
+    if matches!(cfg.pairing, Pairing::AllSamples | Pairing::Both) {
+        stats.pairs_total += n * (n - 1);
+        pairs = sample_pairs(&centres);
+    }
+    if matches!(cfg.pairing, Pairing::ClosingLine | Pairing::Both) {
+        // Each contact's closing line starts at its patch centre along the patch plane's inward
+        // normal: the pad-sized plane is the face a jaw would press on.
+        let contacts: Vec<(P3, P3)> = centres
+            .iter()
+            .zip(&patches)
+            .map(|(&c, p)| (c, p.plane_normal()))
+            .collect();
+        let found = closing_line_partners(
+            &c,
+            &index,
+            &contacts,
+            &extractor,
+            gripper,
+            cfg.preprocess.normal_k,
+        );
+        stats.partners = found.patches.len();
+        centres.extend(found.patches.iter().map(|p| p.centre(spec)));
+        idx.extend(&found.points);
+        patches.extend(found.patches);
+        stats.pairs_total += found.pairs.len();
+        pairs.extend(found.pairs.iter().map(|&(k, m)| (k, n + m)));
+    }
     stats.patches = patches.len();
     let radii: Vec<f32> = idx
         .iter()
