@@ -1,4 +1,5 @@
 //! Accuracy, balanced accuracy, confusion (graspable = positive) and a breakdown per sample kind.
+use super::calibration::Calibration;
 use crate::scorer::PairScorer;
 use crate::synth::{Sample, SampleKind};
 use crate::Result;
@@ -35,6 +36,7 @@ pub struct Report {
     pub recall_not_graspable: f64,
     /// Keyed by [`SampleKind::name`]; "positive" is the graspable class.
     pub per_kind: BTreeMap<String, KindStats>,
+    pub calibration: Calibration,
 }
 
 fn ratio(a: usize, b: usize) -> f64 {
@@ -80,6 +82,13 @@ impl Report {
             precision_not_graspable: ratio(c.tn, c.tn + c.fn_),
             recall_not_graspable: rn,
             per_kind,
+            calibration: Calibration::new(
+                scores,
+                &samples
+                    .iter()
+                    .map(|s| s.truth.graspable)
+                    .collect::<Vec<_>>(),
+            ),
         }
     }
 
@@ -118,6 +127,7 @@ impl Report {
                 );
             }
         }
+        s += &self.calibration.to_text();
         s
     }
 }
