@@ -109,7 +109,7 @@ fn built_in_weights_score_the_reference_test_set() {
     let samples = Generator::new(p.config(), p.seed())
         .unwrap()
         .samples(0, 400);
-    let report = rcvgrasp_core::eval::evaluate(&scorer, &samples, 0.5).unwrap();
+    let report = rcvgrasp_core::pair_metrics::evaluate(&scorer, &samples, 0.5).unwrap();
     assert!(report.accuracy >= 0.97, "{}", report.to_text());
 }
 

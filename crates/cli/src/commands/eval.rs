@@ -2,7 +2,7 @@
 use super::{ConstraintArgs, ScorerArgs};
 use anyhow::bail;
 use rcvgrasp_core::dataset::read_dataset;
-use rcvgrasp_core::eval::evaluate;
+use rcvgrasp_core::pair_metrics::evaluate;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]

@@ -1,25 +1,26 @@
 //! `rcvgrasp eval-objects`: the object-level protocol on every mesh of a folder — the learned
 //! model, the analytic scorer and the antipodal sampler, each on mesh-sampled and rendered two-view
 //! clouds — plus ACRONYM agreement; writes `report.md`, `report.json` and PNG figures. The measuring
-//! lives in `rcvgrasp_core::evaluation`; this file orchestrates and writes files.
+//! lives in `rcvgrasp_core::object_eval`; this file orchestrates and writes files.
 use super::{progress_bar, ModelArgs, PairingArg};
 use crate::plots::{cloud_picture, grouped_bars, histograms, line_panels, Series};
 use anyhow::{bail, Context};
 use plotters::style::RGBColor;
 use rcvgrasp_core::cloud::io::{load_mesh, Units};
+use rcvgrasp_core::datasets::load_acronym_npy;
 use rcvgrasp_core::detect::gripper::Gripper;
 use rcvgrasp_core::detect::output::marker_points_coloured;
 use rcvgrasp_core::detect::pairing::Pairing;
-use rcvgrasp_core::evaluation::summary::{ObjectReport, REPORT_SCHEMA, THESIS_FRACTION_GRASPABLE};
-use rcvgrasp_core::evaluation::{
-    acronym_patches, agreement, evaluate_method, means, mesh_cloud, mu_key, rendered_cloud,
-    thesis_row, AcronymAgreement, CloudKind, EvalReport, MeshTruth, Method, MethodResult,
-    ProtocolConfig, SensorSetup, FRICTION_SWEEP, HEADLINE_MU, THESIS_TABLE_4_1,
-};
 use rcvgrasp_core::geometry::P3;
 use rcvgrasp_core::mesh::TriMesh;
-use rcvgrasp_core::objects::load_acronym_npy;
+use rcvgrasp_core::object_eval::summary::{ObjectReport, REPORT_SCHEMA, THESIS_FRACTION_GRASPABLE};
+use rcvgrasp_core::object_eval::{
+    acronym_patches, agreement, evaluate_method, means, mu_key, thesis_row, AcronymAgreement,
+    EvalReport, MeshTruth, Method, MethodResult, ProtocolConfig, FRICTION_SWEEP, HEADLINE_MU,
+    THESIS_TABLE_4_1,
+};
 use rcvgrasp_core::scorer::{AnalyticScorer, PairScorer};
+use rcvgrasp_core::sensing::{mesh_cloud, rendered_cloud, CloudKind, SensorSetup};
 use rcvgrasp_core::{GraspConstraints, PatchSpec};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

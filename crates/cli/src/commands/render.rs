@@ -5,9 +5,9 @@
 use anyhow::{bail, Context};
 use rcvgrasp_core::cloud::io::{encode_npy_f32, encode_ply_ascii, load_mesh};
 use rcvgrasp_core::detect::output::write_all;
-use rcvgrasp_core::evaluation::SensorSetup;
-use rcvgrasp_core::objects::render::{depth_to_world_cloud, render_depth_noisy_indexed};
-use rcvgrasp_core::objects::{MeshIndex, NoiseModel};
+use rcvgrasp_core::mechanics::MeshIndex;
+use rcvgrasp_core::sensing::render::{depth_to_world_cloud, render_depth_noisy_indexed};
+use rcvgrasp_core::sensing::{NoiseModel, SensorSetup};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -129,7 +129,7 @@ fn analytic_is_near_perfect_unaugmented_and_brittle_augmented() {
     let plain = generator(Augmentations::none(), 21).samples(0, 600);
     let rich = generator(Augmentations::default(), 21).samples(0, 600);
     let scorer = AnalyticScorer::default();
-    let acc = |s: &[Sample]| crate::eval::evaluate(&scorer, s, 0.5).unwrap();
+    let acc = |s: &[Sample]| crate::pair_metrics::evaluate(&scorer, s, 0.5).unwrap();
     let (p, r) = (acc(&plain), acc(&rich));
     eprintln!(
         "analytic: un-augmented {:.3}, augmented {:.3}",

@@ -7,11 +7,11 @@
 use super::auc::rank_auc;
 use crate::cloud::index::CloudIndex;
 use crate::cloud::io::sample_mesh;
+use crate::datasets::acronym::{acronym_grasp_to_contacts_indexed, PANDA_MAX_OPENING};
 use crate::detect::extract::{ExtractMode, PatchExtractor};
 use crate::geometry::{norm, sub};
+use crate::mechanics::{antipodal_angle_deg, MeshIndex};
 use crate::mesh::TriMesh;
-use crate::objects::acronym::{acronym_grasp_to_contacts_indexed, PANDA_MAX_OPENING};
-use crate::objects::{antipodal_angle_deg, MeshIndex};
 use crate::patch::{Patch, PatchSpec};
 use crate::scorer::PairScorer;
 use crate::{CoreError, Result};
@@ -239,7 +239,7 @@ mod tests {
 
     #[test]
     fn box_grasp_maps_to_a_patch_pair() {
-        let mesh = crate::objects::primitives::box_mesh([0.0; 3], [0.025, 0.04, 0.04]);
+        let mesh = crate::mechanics::primitives::box_mesh([0.0; 3], [0.025, 0.04, 0.04]);
         // Close along x through the box centre (ACRONYM grasp centre is 0.10 m along +z).
         let t = [
             [1.0, 0.0, 0.0, 0.0],

@@ -12,8 +12,8 @@
 use crate::detect::gripper::Gripper;
 use crate::detect::pipeline::Grasp;
 use crate::geometry::{norm, normalize, P3};
-use crate::objects::contacts::cast_closing_line_indexed;
-use crate::objects::{antipodal_angle_deg, collides_with_mesh, force_closure, MeshIndex};
+use crate::mechanics::contacts::cast_closing_line_indexed;
+use crate::mechanics::{antipodal_angle_deg, collides_with_mesh, force_closure, MeshIndex};
 use crate::Result;
 use serde::Serialize;
 
@@ -70,7 +70,7 @@ pub fn check_grasp(index: &MeshIndex, grasp: &Grasp, gripper: &Gripper) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objects::primitives::box_mesh;
+    use crate::mechanics::primitives::box_mesh;
 
     fn grasp(position: P3, width: f32) -> Grasp {
         // Approach −z (from above), close along x.

@@ -9,8 +9,8 @@ use crate::cloud::index::CloudIndex;
 use crate::cloud::io::sample_mesh;
 use crate::detect::gripper::Gripper;
 use crate::geometry::P3;
+use crate::mechanics::antipodal_candidates;
 use crate::mesh::TriMesh;
-use crate::objects::antipodal_candidates;
 use crate::Result;
 use std::collections::BTreeSet;
 
@@ -74,7 +74,7 @@ impl GraspableSurface {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objects::primitives::box_mesh;
+    use crate::mechanics::primitives::box_mesh;
 
     #[test]
     fn box_graspable_faces_and_coverage() {

@@ -5,10 +5,10 @@
 //! Gripper frame (`acronym_tools.create_gripper_marker`): origin at the Panda hand base, +z is
 //! the approach direction, the fingers close along x; the grasp centre between the fingertips is
 //! at about (0, 0, 0.10) m. Transforms are gripper-to-object-mesh, in metres, row-major.
-use super::contacts::{cast_closing_line_indexed, Contacts};
-use super::mesh_index::MeshIndex;
 use crate::error::{CoreError, Result};
 use crate::geometry::{add, cross, dot, norm, scale, sub, P3};
+use crate::mechanics::contacts::{cast_closing_line_indexed, Contacts};
+use crate::mechanics::mesh_index::MeshIndex;
 use crate::mesh::TriMesh;
 use std::path::Path;
 
@@ -160,8 +160,8 @@ pub fn load_acronym_npy(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objects::force_closure::force_closure;
-    use crate::objects::primitives::box_mesh;
+    use crate::mechanics::force_closure::force_closure;
+    use crate::mechanics::primitives::box_mesh;
 
     #[test]
     fn hand_made_grasp_hits_the_box_faces() {

@@ -8,7 +8,7 @@ use crate::detect::gripper::Gripper;
 use crate::detect::pipeline::{preferred_approach, Grasp};
 use crate::detect::pose::grasp_pose;
 use crate::geometry::{add, mean, scale};
-use crate::objects::antipodal_candidates;
+use crate::mechanics::antipodal_candidates;
 use crate::{CoreError, Result};
 
 pub struct AntipodalGrasps {

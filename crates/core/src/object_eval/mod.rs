@@ -12,7 +12,6 @@ pub mod physical;
 pub mod precision;
 pub mod protocol;
 pub mod recording;
-pub mod sensing;
 pub mod summary;
 pub mod true_normals;
 
@@ -26,5 +25,4 @@ pub use coverage::{GraspableSurface, COVERAGE_RADIUS};
 pub use physical::{check_grasp, PhysicalCheck, FRICTION_SWEEP, HEADLINE_MU};
 pub use precision::precision_at_k;
 pub use protocol::{evaluate_method, mu_key, MeshTruth, Method, MethodResult, ProtocolConfig};
-pub use sensing::{mesh_cloud, rendered_cloud, CloudKind, SensorSetup};
 pub use summary::{means, thesis_row, EvalReport, MeanRow, ObjectReport, THESIS_TABLE_4_1};

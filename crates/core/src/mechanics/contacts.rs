@@ -65,7 +65,7 @@ pub fn cast_closing_line_indexed(
 mod tests {
     use super::*;
     use crate::geometry::sub;
-    use crate::objects::primitives::{box_mesh, icosphere};
+    use crate::mechanics::primitives::{box_mesh, icosphere};
 
     #[test]
     fn box_contacts_are_its_faces() {

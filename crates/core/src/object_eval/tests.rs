@@ -3,8 +3,9 @@
 use super::*;
 use crate::detect::gripper::Gripper;
 use crate::detect::pairing::Pairing;
-use crate::objects::primitives::box_mesh;
+use crate::mechanics::primitives::box_mesh;
 use crate::scorer::AnalyticScorer;
+use crate::sensing::{mesh_cloud, rendered_cloud, CloudKind, SensorSetup};
 use crate::{GraspConstraints, PatchSpec};
 
 fn small_protocol() -> ProtocolConfig {

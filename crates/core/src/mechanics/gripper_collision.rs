@@ -49,7 +49,7 @@ pub fn collides_with_mesh(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objects::primitives::box_mesh;
+    use crate::mechanics::primitives::box_mesh;
 
     const IDENTITY: [[f32; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 

@@ -3,7 +3,7 @@
 use super::acronym_agreement::AcronymAgreement;
 use super::physical::FRICTION_SWEEP;
 use super::protocol::{mu_key, MethodResult};
-use super::sensing::CloudKind;
+use crate::sensing::CloudKind;
 use serde::Serialize;
 use std::collections::BTreeMap;
 

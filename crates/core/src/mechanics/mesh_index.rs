@@ -128,7 +128,7 @@ impl MeshIndex {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objects::primitives::box_mesh;
+    use crate::mechanics::primitives::box_mesh;
 
     #[test]
     fn rejects_bad_meshes() {

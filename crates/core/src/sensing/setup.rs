@@ -1,12 +1,13 @@
-//! The two clouds the protocol evaluates on: points sampled from the mesh (perfect, with true
+//! The sensor rig ([`SensorSetup`]: a depth camera, its placement and noise) and the two clouds
+//! the object protocol evaluates on: points sampled from the mesh (perfect, with true
 //! normals: the thesis' object-level setting) and a simulated two-view depth capture (METHOD §6:
 //! two opposing viewpoints, fused in the object frame, normals left to `detect`'s preprocessing
 //! and oriented toward the viewpoints).
+use super::render::{intrinsics, opposing_cameras, render_fused, ring_cameras};
+use super::render::{Camera, NoiseModel};
 use crate::cloud::io::sample_mesh;
 use crate::cloud::PointCloud;
 use crate::mesh::TriMesh;
-use crate::objects::render::{intrinsics, opposing_cameras, render_fused, ring_cameras};
-use crate::objects::{Camera, NoiseModel};
 use crate::{CoreError, Result};
 use serde::Serialize;
 

@@ -6,11 +6,11 @@
 //! down; `pose` is the camera-to-world transform, row-major (`pose[r][c]`, translation in column
 //! 3). Depth is the camera-frame z in metres, 0 where nothing is hit, images are row-major
 //! (`v * width + u`).
-use super::mesh_index::MeshIndex;
 use crate::camera::Intrinsics;
 use crate::cloud::PointCloud;
 use crate::error::{CoreError, Result};
 use crate::geometry::{add, angle_deg, cross, dot, norm, normalize, scale, sub, P3};
+use crate::mechanics::mesh_index::MeshIndex;
 use crate::mesh::TriMesh;
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
@@ -371,7 +371,7 @@ pub fn render_fused(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objects::primitives::{box_mesh, icosphere};
+    use crate::mechanics::primitives::{box_mesh, icosphere};
 
     fn cam_at(eye: P3, target: P3, f: f32, w: usize, h: usize) -> Camera {
         Camera {

@@ -171,7 +171,7 @@ fn mesh_score(m: &MeshIndex, p: P3, q: P3, max_width: f32, max_angle: f32) -> Re
 mod tests {
     use super::*;
     use crate::geometry::dot;
-    use crate::objects::primitives::box_mesh;
+    use crate::mechanics::primitives::box_mesh;
 
     /// A grid-sampled box surface with outward normals.
     fn box_cloud(half: P3, step: f32) -> PointCloud {
