@@ -32,6 +32,10 @@ pub enum CoreError {
     },
     #[error("invalid input: {0}")]
     Input(String),
+    /// The inputs of one run do not fit together (e.g. a transform count that matches no input);
+    /// the message says what to give instead.
+    #[error("{0}")]
+    InputSet(String),
 }
 
 fn parse_prefix(path: Option<&Path>) -> String {

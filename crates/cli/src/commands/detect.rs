@@ -1,10 +1,8 @@
 //! `rcvgrasp detect`: sensor data in, ranked collision-checked grasps out.
 use super::{bounds, PairingArg, ScorerArgs};
 use anyhow::{bail, Context};
-use rcvgrasp_core::cloud::io::{
-    apply_extrinsic, fuse, load_cloud, load_depth, load_extrinsic, load_intrinsics, LoadOptions,
-    Units,
-};
+use rcvgrasp_core::cloud::inputs::InputSet;
+use rcvgrasp_core::cloud::io::Units;
 use rcvgrasp_core::cloud::PointCloud;
 use rcvgrasp_core::detect::extract::ExtractMode;
 use rcvgrasp_core::detect::gripper::Gripper;
@@ -101,45 +99,26 @@ pub fn units(s: &str) -> anyhow::Result<Units> {
         .map_err(|_| anyhow::anyhow!("unknown --units `{s}` (m, mm, auto)"))
 }
 
-/// Loads and fuses every input in the first input's (or the extrinsics' target) frame.
-pub fn load_inputs(a: &Args) -> anyhow::Result<PointCloud> {
-    if !a.extrinsics.is_empty() && a.extrinsics.len() != a.inputs.len() {
-        bail!(
-            "{} --extrinsic files for {} inputs: give one per input or none",
-            a.extrinsics.len(),
-            a.inputs.len()
-        );
-    }
-    let k = a.intrinsics.as_ref().map(load_intrinsics).transpose()?;
-    let opts = LoadOptions {
+/// The inputs of `a` as the library reads them.
+pub fn input_set(a: &Args) -> anyhow::Result<InputSet> {
+    Ok(InputSet {
+        paths: a.inputs.clone(),
+        intrinsics: a.intrinsics.clone(),
+        extrinsics: a.extrinsics.clone(),
+        units: units(&a.units)?,
         mesh_samples: a.mesh_samples,
         seed: a.seed,
-        units: units(&a.units)?,
-    };
-    let mut clouds = Vec::new();
-    for (i, path) in a.inputs.iter().enumerate() {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .unwrap_or("")
-            .to_ascii_lowercase();
-        let mut c = match (k, ext.as_str()) {
-            (Some(k), "png" | "npy") => load_depth(path, k)?,
-            (None, "png") => bail!("{}: a depth image needs --intrinsics", path.display()),
-            _ => {
-                let (c, warnings) = load_cloud(path, &opts)?;
-                for w in warnings {
-                    eprintln!("warning: {w}");
-                }
-                c
-            }
-        };
-        if let Some(t) = a.extrinsics.get(i) {
-            apply_extrinsic(&mut c, load_extrinsic(t)?);
-        }
-        clouds.push(c);
+    })
+}
+
+/// Loads and fuses every input in the first input's (or the extrinsics' target) frame, printing
+/// the loaders' warnings.
+pub fn load_inputs(a: &Args) -> anyhow::Result<PointCloud> {
+    let (cloud, warnings) = input_set(a)?.load()?;
+    for w in warnings {
+        eprintln!("warning: {w}");
     }
-    Ok(fuse(clouds))
+    Ok(cloud)
 }
 
 pub fn config(a: &Args) -> anyhow::Result<DetectConfig> {

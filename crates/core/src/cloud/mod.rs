@@ -1,4 +1,5 @@
-//! Point clouds from sensors and files, and their preprocessing.
+//! Point clouds from sensors and files, the assembly of one run's inputs ([`inputs`]), and their
+//! preprocessing.
 use crate::geometry::P3;
 
 /// A point cloud in metres, in one frame (the frame of the first input, usually a camera).
@@ -12,5 +13,6 @@ pub struct PointCloud {
 }
 
 pub mod index;
+pub mod inputs;
 pub mod io;
 pub mod preprocess;
