@@ -193,3 +193,35 @@ fn installed_binary_runs_from_any_folder_with_built_in_weights() {
     );
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn detect_explains_an_empty_result() {
+    // One flat 80 mm square seen from one side: no surface across any closing line.
+    let t = tempfile::tempdir().unwrap();
+    let mut ply = String::from(
+        "ply\nformat ascii 1.0\nelement vertex 6561\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
+    );
+    for i in 0..81 {
+        for j in 0..81 {
+            ply.push_str(&format!("{} {} 0.5\n", i as f32 * 0.001, j as f32 * 0.001));
+        }
+    }
+    let path = t.path().join("plane.ply");
+    std::fs::write(&path, ply).unwrap();
+    let out = Command::new(BIN)
+        .args([
+            "detect",
+            &path.display().to_string(),
+            "--scorer",
+            "analytic",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "detect failed: {err}");
+    assert!(
+        err.contains("no grasp found: no partner on the closing line")
+            && err.contains("--extrinsic"),
+        "{err}"
+    );
+}

@@ -4,6 +4,7 @@ use anyhow::{bail, Context};
 use rcvgrasp_core::cloud::inputs::InputSet;
 use rcvgrasp_core::cloud::io::Units;
 use rcvgrasp_core::cloud::PointCloud;
+use rcvgrasp_core::detect::explain::explain_empty;
 use rcvgrasp_core::detect::extract::ExtractMode;
 use rcvgrasp_core::detect::gripper::Gripper;
 use rcvgrasp_core::detect::output::{graspgroup_npy, markers_ply, write_all, GraspReport};
@@ -236,6 +237,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         )
     })?;
     print_table(&d);
+    if d.grasps.is_empty() {
+        if let Some(why) = explain_empty(&d.stats) {
+            eprintln!("{why}");
+        }
+    }
     if a.timings {
         for (stage, ms) in &d.stats.timings_ms {
             println!("  {stage:<12} {ms:9.1} ms");

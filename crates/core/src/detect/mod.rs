@@ -1,5 +1,6 @@
 //! Detection on a real point cloud, stage by stage: contact sampling, patch extraction, pairing,
 //! pair scoring, NMS, grasp poses (DESIGN.md data flow).
+pub mod explain;
 pub mod extract;
 pub mod gripper;
 pub mod nms;
