@@ -6,7 +6,7 @@ use super::{progress_bar, ModelArgs, PairingArg};
 use crate::plots::{cloud_picture, grouped_bars, histograms, line_panels, Series};
 use anyhow::{bail, Context};
 use plotters::style::RGBColor;
-use rcvgrasp_core::cloud::io::{load_mesh, Units};
+use rcvgrasp_core::cloud::io::{load_mesh, load_mesh_with_warnings, Units};
 use rcvgrasp_core::datasets::load_acronym_npy;
 use rcvgrasp_core::detect::gripper::Gripper;
 use rcvgrasp_core::detect::output::marker_points_coloured;
@@ -176,7 +176,11 @@ fn evaluate_object(
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<ObjectReport> {
     let name = stem(path);
-    let mesh = load_mesh(path, Units::Auto)?;
+    let (mesh, warnings) = load_mesh_with_warnings(path, Units::Auto)?;
+    for w in warnings {
+        // Printed even when the bar is hidden (stderr not a terminal), as `detect` prints it.
+        bar.suspend(|| eprintln!("warning: {w}"));
+    }
     let truth = MeshTruth::new(&mesh, gripper, cfg, seed)
         .with_context(|| format!("{name}: ground truth"))?;
     bar.inc(1);

@@ -192,8 +192,17 @@ fn check_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
 
 /// Loads a mesh from `.ply` (with faces), `.obj` or `.stl`, converted to metres.
 /// `Units::Auto` scales by 0.001 when the bounding-box diagonal exceeds 5 (silently; use
-/// [`load_cloud`] to get the warning).
+/// [`load_mesh_with_warnings`] to get the warning).
 pub fn load_mesh(path: impl AsRef<Path>, units: Units) -> Result<TriMesh> {
+    load_mesh_with_warnings(path, units).map(|(mesh, _)| mesh)
+}
+
+/// [`load_mesh`], also returning its warnings: the unit guess of [`Units::Auto`] (the same text
+/// [`load_cloud`] gives).
+pub fn load_mesh_with_warnings(
+    path: impl AsRef<Path>,
+    units: Units,
+) -> Result<(TriMesh, Vec<String>)> {
     let path = path.as_ref();
     let mut mesh = match extension(path).as_str() {
         "ply" => match load_ply(path)? {
@@ -214,8 +223,8 @@ pub fn load_mesh(path: impl AsRef<Path>, units: Units) -> Result<TriMesh> {
             ))
         }
     };
-    units.apply(path, &mut mesh.vertices, &mut []);
-    Ok(mesh)
+    let warnings = units.apply(path, &mut mesh.vertices, &mut []);
+    Ok((mesh, warnings.into_iter().collect()))
 }
 
 /// Loads a point cloud by extension: `.ply` (a cloud, or a mesh that is sampled), `.pcd`, `.npy`

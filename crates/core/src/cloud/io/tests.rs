@@ -91,6 +91,12 @@ fn ply_linemod_ape_and_auto_units() {
     assert!(w.is_empty(), "{w:?}");
     let mm = load_mesh(data("meshes/linemod/ape.ply"), Units::Millimetres).unwrap();
     assert!((extents(&mm.vertices)[2] - 0.09177).abs() < 0.001);
+    // The mesh loader gives the same unit warning as the cloud loader.
+    let (auto, w) = load_mesh_with_warnings(data("meshes/linemod/ape.ply"), Units::Auto).unwrap();
+    assert_eq!(w, warnings);
+    assert_eq!(auto.vertices, mm.vertices);
+    let (_, w) = load_mesh_with_warnings(data("meshes/ycb/013_apple.ply"), Units::Auto).unwrap();
+    assert!(w.is_empty(), "{w:?}");
 }
 
 pub(crate) fn sphere(levels: usize, invert: bool) -> TriMesh {
