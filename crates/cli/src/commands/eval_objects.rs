@@ -161,10 +161,20 @@ fn protocol_notes(
     ]
 }
 
+/// `path` as the reports record it: relative to the `--meshes` folder it was found under (not
+/// the absolute path of the machine that ran it).
+fn report_path(path: &Path, meshes: &Path) -> String {
+    path.strip_prefix(meshes)
+        .unwrap_or(path)
+        .display()
+        .to_string()
+}
+
 /// One object: truth, both clouds, every method; failures are recorded, not fatal.
 #[allow(clippy::too_many_arguments)]
 fn evaluate_object(
     path: &Path,
+    meshes: &Path,
     methods: &[Method],
     spec: &PatchSpec,
     gripper: &Gripper,
@@ -186,7 +196,7 @@ fn evaluate_object(
     bar.inc(1);
     let mut report = ObjectReport {
         object: name.clone(),
-        mesh: path.display().to_string(),
+        mesh: report_path(path, meshes),
         graspable_surface_fraction: truth.surface.fraction(),
         results: Vec::new(),
         errors: Vec::new(),
@@ -673,6 +683,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let t = Instant::now();
         match evaluate_object(
             path,
+            &a.meshes,
             &methods,
             &spec,
             &gripper,

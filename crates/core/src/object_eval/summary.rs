@@ -69,6 +69,7 @@ pub fn thesis_row(object: &str) -> Option<&'static ThesisRow> {
 #[derive(Clone, Debug, Serialize)]
 pub struct ObjectReport {
     pub object: String,
+    /// The mesh file, relative to the folder searched (`eval-objects --meshes`).
     pub mesh: String,
     /// Fraction of the mesh surface that is graspable (coverage's denominator).
     pub graspable_surface_fraction: f64,
