@@ -6,7 +6,7 @@ use super::{progress_bar, ModelArgs, ModelChoice, PairingArg};
 use crate::plots::{cloud_picture, grouped_bars, histograms, line_panels, Series};
 use anyhow::{bail, Context};
 use plotters::style::RGBColor;
-use rcvgrasp_core::cloud::io::{load_mesh, Units};
+use rcvgrasp_core::cloud::io::{load_mesh, load_mesh_with_warnings, Units};
 use rcvgrasp_core::datasets::load_acronym_npy;
 use rcvgrasp_core::detect::gripper::Gripper;
 use rcvgrasp_core::detect::output::marker_points_coloured;
@@ -163,10 +163,20 @@ fn protocol_notes(
     ]
 }
 
+/// `path` as the reports record it: relative to the `--meshes` folder it was found under (not
+/// the absolute path of the machine that ran it).
+fn report_path(path: &Path, meshes: &Path) -> String {
+    path.strip_prefix(meshes)
+        .unwrap_or(path)
+        .display()
+        .to_string()
+}
+
 /// One object: truth, both clouds, every method; failures are recorded, not fatal.
 #[allow(clippy::too_many_arguments)]
 fn evaluate_object(
     path: &Path,
+    meshes: &Path,
     methods: &[Method],
     spec: &PatchSpec,
     gripper: &Gripper,
@@ -178,13 +188,17 @@ fn evaluate_object(
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<ObjectReport> {
     let name = stem(path);
-    let mesh = load_mesh(path, Units::Auto)?;
+    let (mesh, warnings) = load_mesh_with_warnings(path, Units::Auto)?;
+    for w in warnings {
+        // Printed even when the bar is hidden (stderr not a terminal), as `detect` prints it.
+        bar.suspend(|| eprintln!("warning: {w}"));
+    }
     let truth = MeshTruth::new(&mesh, gripper, cfg, seed)
         .with_context(|| format!("{name}: ground truth"))?;
     bar.inc(1);
     let mut report = ObjectReport {
         object: name.clone(),
-        mesh: path.display().to_string(),
+        mesh: report_path(path, meshes),
         graspable_surface_fraction: truth.surface.fraction(),
         results: Vec::new(),
         errors: Vec::new(),
@@ -677,6 +691,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let t = Instant::now();
         match evaluate_object(
             path,
+            &a.meshes,
             &methods,
             &spec,
             &gripper,
