@@ -8,6 +8,7 @@ pub mod analytic_validity;
 pub mod antipodal_baseline;
 pub mod auc;
 pub mod coverage;
+pub mod markdown;
 pub mod physical;
 pub mod precision;
 pub mod protocol;
