@@ -62,6 +62,26 @@ pub const CROSSING_GAP: f32 = 0.003;
 /// Largest angle between a partner's outward normal and the contact's inward normal (degrees).
 pub const MAX_PARTNER_ANGLE_DEG: f32 = 45.0;
 
+/// The shape of the search around a closing line: a cylinder of `radius` widening by `cone_tan`
+/// per metre along the line, its points split into crossings at gaps over `gap` (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LineSearch {
+    pub radius: f32,
+    pub cone_tan: f32,
+    pub gap: f32,
+}
+
+impl Default for LineSearch {
+    /// The knobs of the module doc.
+    fn default() -> Self {
+        Self {
+            radius: LINE_RADIUS,
+            cone_tan: SEARCH_CONE_DEG.to_radians().tan(),
+            gap: CROSSING_GAP,
+        }
+    }
+}
+
 /// One place where a closing line passes through the cloud's surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Crossing {
@@ -74,17 +94,20 @@ pub struct Crossing {
 /// Surface crossings of the line from `origin` along unit `dir` whose nearest point lies at
 /// `t ∈ [t_min, t_max]`, nearest first. Points within `radius + t·cone_tan` of the line with
 /// `t ∈ [0, t_max + gap]` are sorted by `t` and split where consecutive ones are more than `gap`
-/// apart; each crossing is represented by its point nearest the line.
+/// apart ([`LineSearch`]); each crossing is represented by its point nearest the line.
 pub fn crossings(
     points: &[P3],
     index: &CloudIndex,
     origin: P3,
     dir: P3,
     (t_min, t_max): (f32, f32),
-    radius: f32,
-    cone_tan: f32,
-    gap: f32,
+    search: LineSearch,
 ) -> Vec<Crossing> {
+    let LineSearch {
+        radius,
+        cone_tan,
+        gap,
+    } = search;
     let reach = t_max + gap;
     // The sphere around the segment's middle that holds the whole widened cylinder.
     let mid = add(origin, scale(dir, reach / 2.0));
@@ -158,9 +181,7 @@ pub fn closing_line_partners(
                 c,
                 scale(n, -1.0),
                 range,
-                LINE_RADIUS,
-                SEARCH_CONE_DEG.to_radians().tan(),
-                CROSSING_GAP,
+                LineSearch::default(),
             )
         })
         .collect();
@@ -359,9 +380,11 @@ mod tests {
             [0.0; 3],
             [1.0, 0.0, 0.0],
             (0.0, 0.1),
-            0.0025,
-            0.0,
-            0.003,
+            LineSearch {
+                radius: 0.0025,
+                cone_tan: 0.0,
+                gap: 0.003,
+            },
         );
         let ts: Vec<f32> = all.iter().map(|x| x.t).collect();
         assert_eq!(ts.len(), 3, "{ts:?}");
@@ -371,9 +394,11 @@ mod tests {
             [0.0; 3],
             [1.0, 0.0, 0.0],
             (0.02, 0.08),
-            0.0025,
-            0.0,
-            0.003,
+            LineSearch {
+                radius: 0.0025,
+                cone_tan: 0.0,
+                gap: 0.003,
+            },
         );
         assert_eq!(ranged.len(), 1);
         assert!((ranged[0].t - 0.03).abs() < 1e-6);
