@@ -214,6 +214,8 @@ fn detect_explains_an_empty_result() {
             &path.display().to_string(),
             "--scorer",
             "analytic",
+            "--pairing",
+            "closing-line",
         ])
         .output()
         .unwrap();

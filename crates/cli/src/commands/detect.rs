@@ -1,8 +1,25 @@
 //! `rcvgrasp detect`: sensor data in, ranked collision-checked grasps out.
-use super::{bounds, PairingArg, ScorerArgs};
+use super::{bounds, PairingArg, ScorerArgs, UnitsArg};
+
+/// How contact centres are sampled.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SamplingArg {
+    /// Farthest-point sampling (spread over the cloud).
+    Fps,
+    /// Uniformly at random.
+    Uniform,
+}
+
+/// How patches are cut.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PatchModeArg {
+    /// Resampled onto the training patch's grid and extent.
+    Extent,
+    /// The thesis: the 1 024 nearest points.
+    Nearest,
+}
 use anyhow::{bail, Context};
 use rcvgrasp_core::cloud::inputs::InputSet;
-use rcvgrasp_core::cloud::io::Units;
 use rcvgrasp_core::cloud::PointCloud;
 use rcvgrasp_core::detect::explain::explain_empty;
 use rcvgrasp_core::detect::extract::ExtractMode;
@@ -30,8 +47,8 @@ pub struct Args {
     #[arg(long, default_value = "input")]
     pub frame: String,
     /// Units of the input numbers: m, mm, or auto (mm when the extent is > 5 units, with a warning).
-    #[arg(long, default_value = "auto")]
-    pub units: String,
+    #[arg(long, value_enum, default_value = "auto")]
+    pub units: UnitsArg,
     /// Points sampled from a mesh input (1 000–5 000 000).
     #[arg(long, default_value_t = 100_000, value_parser = bounds::mesh_samples)]
     pub mesh_samples: usize,
@@ -41,9 +58,9 @@ pub struct Args {
     /// Contact centres to sample (thesis: 200 for meshes, 150 on the robot; 2–2 000).
     #[arg(long, default_value_t = 200, value_parser = bounds::samples)]
     pub samples: usize,
-    /// Contact sampling: fps (farthest point) or uniform.
-    #[arg(long, default_value = "fps")]
-    pub sampling: String,
+    /// Contact sampling.
+    #[arg(long, value_enum, default_value = "fps")]
+    pub sampling: SamplingArg,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     #[command(flatten)]
@@ -62,9 +79,9 @@ pub struct Args {
     /// the gripper can span.
     #[arg(long)]
     pub all_pairs: bool,
-    /// Patch extraction: extent (resampled to the training patch size) or nearest (thesis: 1024 NN).
-    #[arg(long, default_value = "extent")]
-    pub patch_mode: String,
+    /// Patch extraction.
+    #[arg(long, value_enum, default_value = "extent")]
+    pub patch_mode: PatchModeArg,
     /// Voxel size for down-sampling in mm (0 disables).
     #[arg(long, default_value_t = 1.0)]
     pub voxel_mm: f32,
@@ -94,19 +111,13 @@ pub struct Args {
     pub timings: bool,
 }
 
-/// The `--units` flag: m, mm or auto.
-pub fn units(s: &str) -> anyhow::Result<Units> {
-    s.parse()
-        .map_err(|_| anyhow::anyhow!("unknown --units `{s}` (m, mm, auto)"))
-}
-
 /// The inputs of `a` as the library reads them.
 pub fn input_set(a: &Args) -> anyhow::Result<InputSet> {
     Ok(InputSet {
         paths: a.inputs.clone(),
         intrinsics: a.intrinsics.clone(),
         extrinsics: a.extrinsics.clone(),
-        units: units(&a.units)?,
+        units: a.units.into(),
         mesh_samples: a.mesh_samples,
         seed: a.seed,
     })
@@ -148,16 +159,14 @@ pub fn config(a: &Args) -> anyhow::Result<DetectConfig> {
             ..Default::default()
         },
         samples: a.samples,
-        sampling: match a.sampling.as_str() {
-            "fps" => Sampling::Farthest,
-            "uniform" => Sampling::Uniform,
-            other => bail!("unknown --sampling `{other}` (fps, uniform)"),
+        sampling: match a.sampling {
+            SamplingArg::Fps => Sampling::Farthest,
+            SamplingArg::Uniform => Sampling::Uniform,
         },
         seed: a.seed,
-        extract: match a.patch_mode.as_str() {
-            "extent" => ExtractMode::Extent,
-            "nearest" => ExtractMode::Nearest,
-            other => bail!("unknown --patch-mode `{other}` (extent, nearest)"),
+        extract: match a.patch_mode {
+            PatchModeArg::Extent => ExtractMode::Extent,
+            PatchModeArg::Nearest => ExtractMode::Nearest,
         },
         threshold: a.threshold,
         top_k: a.top,

@@ -35,6 +35,26 @@ impl From<PairingArg> for Pairing {
     }
 }
 
+/// Units of the numbers in an input file.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UnitsArg {
+    M,
+    Mm,
+    /// Millimetres when the bounding box is more than 5 units across (with a warning), else metres.
+    Auto,
+}
+
+impl From<UnitsArg> for rcvgrasp_core::cloud::io::Units {
+    fn from(u: UnitsArg) -> Self {
+        use rcvgrasp_core::cloud::io::Units;
+        match u {
+            UnitsArg::M => Units::Metres,
+            UnitsArg::Mm => Units::Millimetres,
+            UnitsArg::Auto => Units::Auto,
+        }
+    }
+}
+
 /// Grasp-constraint flags shared by the commands that generate or judge pairs.
 #[derive(clap::Args, Clone, Debug)]
 pub struct ConstraintArgs {

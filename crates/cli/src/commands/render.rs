@@ -57,8 +57,8 @@ pub struct Args {
     #[arg(long, default_value_t = 0.5)]
     pub quantisation_mm: f32,
     /// Units of the mesh file: m, mm, or auto.
-    #[arg(long, default_value = "auto")]
-    pub units: String,
+    #[arg(long, value_enum, default_value = "auto")]
+    pub units: super::UnitsArg,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
 }
@@ -102,7 +102,7 @@ fn matrix_text<const C: usize>(rows: &[[f32; C]]) -> Vec<u8> {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let units = super::detect::units(&a.units)?;
+    let units = a.units.into();
     let setup = setup(&a)?;
     let mesh = load_mesh(&a.mesh, units)?;
     let cams = setup.cameras(&mesh, a.views)?;
