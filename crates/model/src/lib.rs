@@ -4,6 +4,7 @@
 //! - [`config`]: the network's sizes, validated on load;
 //! - [`preprocess`]: each patch in its own frame, FPS + kNN grouping;
 //! - [`weights`]: the safetensors weights file with its JSON header;
+//! - [`grouping`]: the fast, bit-identical FPS + kNN grouping inference uses;
 //! - [`inference`]: [`inference::FastNet`], the network as sgemm layers;
 //! - [`scorer`]: [`LearnedScorer`], the core `PairScorer` implementation, and the built-in weights;
 //! - [`run`]: a training run's config, state and metrics (plain data).
@@ -13,6 +14,7 @@
 //! reference paths) and [`train`] (the loop).
 pub mod config;
 pub mod error;
+pub mod grouping;
 pub mod inference;
 pub mod preprocess;
 pub mod run;

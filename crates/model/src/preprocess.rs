@@ -89,7 +89,7 @@ pub fn local_frame(patch: &Patch, spec: &PatchSpec) -> (P3, P3, Vec<P3>, Vec<P3>
 }
 
 /// Canonicalises and groups one patch (the reference implementation training uses;
-/// `inference::prepare` is a faster, bit-identical version).
+/// `grouping::prepare` is a faster, bit-identical version).
 pub fn prepare(patch: &Patch, spec: &PatchSpec, cfg: &NetConfig) -> Prepared {
     let (centre, n, xyz, normals) = local_frame(patch, spec);
 

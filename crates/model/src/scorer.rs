@@ -5,7 +5,8 @@
 //! patch spec they were trained for, which the scorer reports to the pipeline: patches are always
 //! cut the way the network saw them in training.
 use crate::config::NetConfig;
-use crate::inference::{self, FastNet, PrepareScratch};
+use crate::grouping::{self, PrepareScratch};
+use crate::inference::{self, FastNet};
 use crate::preprocess::Prepared;
 use crate::weights::{self, Tensors, WeightsHeader};
 use crate::Result;
@@ -128,7 +129,7 @@ impl LearnedScorer {
         Ok(patches
             .par_iter()
             .map_init(PrepareScratch::default, |s, p| {
-                inference::prepare_with(p, self.spec(), self.config(), s)
+                grouping::prepare_with(p, self.spec(), self.config(), s)
             })
             .collect())
     }

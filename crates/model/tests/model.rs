@@ -288,7 +288,7 @@ fn fast_prepare_is_bit_identical_to_the_reference() {
     }
     patches.push(flat);
     for (k, patch) in patches.iter().enumerate() {
-        let a = rcvgrasp_model::inference::prepare(patch, &spec, &cfg);
+        let a = rcvgrasp_model::grouping::prepare(patch, &spec, &cfg);
         let b = rcvgrasp_model::preprocess::prepare(patch, &spec, &cfg);
         assert!(a == b, "patch {k}: fast prepare differs from the reference");
     }

@@ -1,0 +1,244 @@
+//! What the network sees of each patch, fast: [`prepare`] is an exact copy of the reference
+//! [`crate::preprocess::prepare`] (which training used to make the shipped models): same FPS, same
+//! kNN sets in the same order (distance, then index), with a vectorised FPS and a sampled threshold
+//! that leaves a few dozen kNN candidates to sort instead of a selection over all points; where the
+//! k-th and (k+1)-th distances tie (~1 query in 1 500 on the reference set) it falls back to
+//! [`crate::preprocess::nearest`], so the result is bit-identical in every case (tested).
+use crate::config::NetConfig;
+use crate::preprocess::{local_frame, nearest, Prepared, SA1_IN};
+use rcvgrasp_core::geometry::P3;
+use rcvgrasp_core::{Patch, PatchSpec};
+
+/// Farthest-point sampling from point 0 — same picks as [`crate::preprocess::farthest_points`]
+/// (same distances, first maximum wins), on coordinate columns with 8 independent argmax lanes so
+/// the inner loop vectorises.
+fn farthest_points_into(
+    xs: &[f32],
+    ys: &[f32],
+    zs: &[f32],
+    m: usize,
+    dist: &mut Vec<f32>,
+    out: &mut Vec<usize>,
+) {
+    const L: usize = 8;
+    let n = xs.len();
+    assert!(ys.len() == n && zs.len() == n);
+    dist.clear();
+    dist.resize(n, f32::INFINITY);
+    out.clear();
+    let full = n / L * L;
+    let mut cur = 0;
+    for _ in 0..m {
+        out.push(cur);
+        let (cx, cy, cz) = (xs[cur], ys[cur], zs[cur]);
+        // Lane l sees indices ≡ l (mod 8) in increasing order and keeps its first maximum.
+        let mut bv = [-1.0f32; L];
+        let mut bi = [0u32; L];
+        let lanes = dist[..full]
+            .chunks_exact_mut(L)
+            .zip(xs[..full].chunks_exact(L))
+            .zip(ys[..full].chunks_exact(L))
+            .zip(zs[..full].chunks_exact(L));
+        for (c, (((d, x), y), z)) in lanes.enumerate() {
+            let d: &mut [f32; L] = d.try_into().unwrap();
+            let x: &[f32; L] = x.try_into().unwrap();
+            let y: &[f32; L] = y.try_into().unwrap();
+            let z: &[f32; L] = z.try_into().unwrap();
+            let base = (c * L) as u32;
+            for l in 0..L {
+                let (dx, dy, dz) = (x[l] - cx, y[l] - cy, z[l] - cz);
+                let nd = d[l].min(dx * dx + dy * dy + dz * dz);
+                d[l] = nd;
+                let take = nd > bv[l];
+                bv[l] = if take { nd } else { bv[l] };
+                bi[l] = if take { base + l as u32 } else { bi[l] };
+            }
+        }
+        for i in full..n {
+            let l = i - full;
+            let (dx, dy, dz) = (xs[i] - cx, ys[i] - cy, zs[i] - cz);
+            let nd = dist[i].min(dx * dx + dy * dy + dz * dz);
+            dist[i] = nd;
+            if nd > bv[l] {
+                bv[l] = nd;
+                bi[l] = i as u32;
+            }
+        }
+        // The overall first maximum: largest value, smallest index among equals.
+        let mut best = (0u32, -1.0f32);
+        for l in 0..L {
+            if bv[l] > best.1 || (bv[l] == best.1 && bi[l] < best.0) {
+                best = (bi[l], bv[l]);
+            }
+        }
+        cur = best.0 as usize;
+    }
+}
+
+/// The `k` nearest of `pts` (also given as columns `xs, ys, zs`) to `q`, ordered by distance then
+/// index — the same list as [`crate::preprocess::nearest`]. A threshold taken from every 8th
+/// distance keeps only the few dozen candidates at or below it; they hold the k + 1 nearest,
+/// which are then sorted. Where the k-th and (k+1)-th distances tie, which tied point `nearest`'s
+/// selection keeps is what counts, so it defers to `nearest` itself (as it does for small sets
+/// and an unlucky threshold). Needs finite coordinates (see [`prepare_with`]).
+fn nearest_exact(
+    pts: &[P3],
+    cols: (&[f32], &[f32], &[f32]),
+    q: &P3,
+    k: usize,
+    s: &mut KnnScratch,
+    out: &mut Vec<u32>,
+) {
+    // Coprime with the grid side, so the sample is a 2-D lattice of the grid, not a few columns.
+    const STRIDE: usize = 7;
+    out.clear();
+    let n = pts.len();
+    let samples = n / STRIDE;
+    // Rank in the sample whose value should have about 3(k + 1) points at or below it.
+    let rank = (3 * (k + 1)).div_ceil(STRIDE).saturating_sub(1);
+    let (xs, ys, zs) = cols;
+    if k == 0 || n < 4 * (k + 1) || samples <= rank || xs.len() != n {
+        out.extend(nearest(pts, q, k, &mut s.sel));
+        return;
+    }
+    // Same expression as `preprocess::d2`, so the same bits.
+    let (qx, qy, qz) = (q[0], q[1], q[2]);
+    s.dist.clear();
+    s.dist
+        .extend(xs.iter().zip(ys).zip(zs).map(|((&x, &y), &z)| {
+            let (dx, dy, dz) = (x - qx, y - qy, z - qz);
+            dx * dx + dy * dy + dz * dz
+        }));
+    s.sample.clear();
+    s.sample.extend(s.dist.iter().step_by(STRIDE).copied());
+    let t = *s
+        .sample
+        .select_nth_unstable_by(rank, |a, b| a.total_cmp(b))
+        .1;
+    // Branch-free compaction of the points at or below t. The coordinates are finite (checked
+    // by the caller), so squared distances are ≥ +0.0 or +inf, never NaN, and `<=` agrees with
+    // `total_cmp`.
+    s.cand.clear();
+    s.cand.resize(n, (0.0, 0));
+    let mut m = 0;
+    for (i, &d) in s.dist.iter().enumerate() {
+        s.cand[m] = (d, i as u32);
+        m += (d <= t) as usize;
+    }
+    s.cand.truncate(m);
+    // Every point at or below t is a candidate; with ≥ k + 1 of them, the k + 1 nearest are too.
+    if s.cand.len() <= k {
+        out.extend(nearest(pts, q, k, &mut s.sel));
+        return;
+    }
+    let order = |a: &(f32, u32), b: &(f32, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+    s.cand.select_nth_unstable_by(k, order);
+    s.cand[..=k].sort_unstable_by(order);
+    if s.cand[k - 1].0 == s.cand[k].0 {
+        out.extend(nearest(pts, q, k, &mut s.sel));
+    } else {
+        out.extend(s.cand[..k].iter().map(|x| x.1));
+    }
+}
+
+#[derive(Default)]
+struct KnnScratch {
+    dist: Vec<f32>,
+    sample: Vec<f32>,
+    cand: Vec<(f32, u32)>,
+    sel: Vec<(f32, u32)>,
+}
+
+/// Reusable buffers for [`prepare_with`].
+#[derive(Default)]
+pub struct PrepareScratch {
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+    zs: Vec<f32>,
+    dist: Vec<f32>,
+    picks: Vec<usize>,
+    knn: KnnScratch,
+    nn: Vec<u32>,
+}
+
+/// Canonicalises and groups one patch: bit-identical to [`crate::preprocess::prepare`], faster.
+pub fn prepare(patch: &Patch, spec: &PatchSpec, cfg: &NetConfig) -> Prepared {
+    prepare_with(patch, spec, cfg, &mut PrepareScratch::default())
+}
+
+/// [`prepare`] with caller-owned scratch buffers.
+pub fn prepare_with(
+    patch: &Patch,
+    spec: &PatchSpec,
+    cfg: &NetConfig,
+    s: &mut PrepareScratch,
+) -> Prepared {
+    let (centre, n, xyz, normals) = local_frame(patch, spec);
+    if !xyz.iter().flatten().all(|v| v.is_finite()) {
+        // Only for input that `LearnedScorer::prepare` refuses anyway: keep the reference's
+        // behaviour (total order on NaN) without reasoning about it here.
+        return crate::preprocess::prepare(patch, spec, cfg);
+    }
+    s.xs.clear();
+    s.ys.clear();
+    s.zs.clear();
+    for p in &xyz {
+        s.xs.push(p[0]);
+        s.ys.push(p[1]);
+        s.zs.push(p[2]);
+    }
+    farthest_points_into(&s.xs, &s.ys, &s.zs, cfg.s1, &mut s.dist, &mut s.picks);
+    let c1xyz: Vec<P3> = s.picks.iter().map(|&i| xyz[i]).collect();
+    let mut sa1 = Vec::with_capacity(cfg.s1 * cfg.k1 * SA1_IN);
+    for c in &c1xyz {
+        nearest_exact(
+            &xyz,
+            (&s.xs, &s.ys, &s.zs),
+            c,
+            cfg.k1,
+            &mut s.knn,
+            &mut s.nn,
+        );
+        for &j in &s.nn {
+            let (p, q) = (xyz[j as usize], normals[j as usize]);
+            sa1.extend_from_slice(&[p[0] - c[0], p[1] - c[1], p[2] - c[2], q[0], q[1], q[2]]);
+        }
+    }
+    s.xs.clear();
+    s.ys.clear();
+    s.zs.clear();
+    for p in &c1xyz {
+        s.xs.push(p[0]);
+        s.ys.push(p[1]);
+        s.zs.push(p[2]);
+    }
+    farthest_points_into(&s.xs, &s.ys, &s.zs, cfg.s2, &mut s.dist, &mut s.picks);
+    let mut sa2_idx = Vec::with_capacity(cfg.s2 * cfg.k2);
+    let mut sa2_rel = Vec::with_capacity(cfg.s2 * cfg.k2 * 3);
+    let mut glob = Vec::with_capacity(cfg.s2 * 3);
+    for &ci in &s.picks {
+        let c = c1xyz[ci];
+        glob.extend_from_slice(&c);
+        nearest_exact(
+            &c1xyz,
+            (&s.xs, &s.ys, &s.zs),
+            &c,
+            cfg.k2,
+            &mut s.knn,
+            &mut s.nn,
+        );
+        for &j in &s.nn {
+            let p = c1xyz[j as usize];
+            sa2_idx.push(j);
+            sa2_rel.extend_from_slice(&[p[0] - c[0], p[1] - c[1], p[2] - c[2]]);
+        }
+    }
+    Prepared {
+        centre,
+        normal: n,
+        sa1,
+        sa2_idx,
+        sa2_rel,
+        glob,
+    }
+}
