@@ -250,32 +250,7 @@ mod tests {
 
     /// An axis-aligned box surface sampled on a 1 mm grid, with outward normals.
     fn box_cloud(half: P3) -> PointCloud {
-        let step = 0.001;
-        let n = |h: f32| (2.0 * h / step).round() as i32;
-        let mut points = Vec::new();
-        let mut normals = Vec::new();
-        for axis in 0..3 {
-            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-            for sign in [-1.0f32, 1.0] {
-                for a in 0..=n(half[u]) {
-                    for b in 0..=n(half[v]) {
-                        let mut p = [0.0; 3];
-                        p[axis] = sign * half[axis];
-                        p[u] = -half[u] + a as f32 * step;
-                        p[v] = -half[v] + b as f32 * step;
-                        let mut q = [0.0; 3];
-                        q[axis] = sign;
-                        points.push(p);
-                        normals.push(q);
-                    }
-                }
-            }
-        }
-        PointCloud {
-            points,
-            normals: Some(normals),
-            viewpoints: vec![],
-        }
+        crate::mechanics::antipodal::tests::box_cloud(half, 0.001)
     }
 
     fn piper() -> Gripper {

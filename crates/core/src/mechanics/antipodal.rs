@@ -168,13 +168,13 @@ fn mesh_score(m: &MeshIndex, p: P3, q: P3, max_width: f32, max_angle: f32) -> Re
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::geometry::dot;
     use crate::mechanics::primitives::box_mesh;
 
     /// A grid-sampled box surface with outward normals.
-    fn box_cloud(half: P3, step: f32) -> PointCloud {
+    pub(crate) fn box_cloud(half: P3, step: f32) -> PointCloud {
         let mut points = Vec::new();
         let mut normals = Vec::new();
         for axis in 0..3 {
