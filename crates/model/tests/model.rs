@@ -9,6 +9,9 @@ use rcvgrasp_model::weights::{self, NamedTensor, Tensors, WeightsHeader};
 use rcvgrasp_model::{LearnedScorer, NetConfig, ShippedModel};
 use std::path::{Path, PathBuf};
 
+mod common;
+use common::twenty_patches;
+
 /// Tensors of architecture `cfg` with seeded random values (He-like scale).
 fn random_tensors(cfg: &NetConfig, seed: u64) -> Tensors {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -256,15 +259,6 @@ fn non_finite_points_are_an_error_not_a_score() {
     s.pair.a.points[17][1] = f32::NAN;
     let e = scorer.score_pairs(&[s.pair]).unwrap_err().to_string();
     assert!(e.contains("non-finite"), "{e}");
-}
-
-fn twenty_patches(seed: u64) -> Vec<rcvgrasp_core::Patch> {
-    Generator::new(SynthConfig::default(), seed)
-        .unwrap()
-        .samples(0, 10)
-        .iter()
-        .flat_map(|s| [s.pair.a.clone(), s.pair.b.clone()])
-        .collect()
 }
 
 #[test]

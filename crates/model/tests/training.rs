@@ -2,7 +2,6 @@
 //! round trip through burn, and the plain-Rust network equals burn's to float precision.
 #![cfg(feature = "train")]
 use burn::tensor::Device;
-use rcvgrasp_core::synth::{Generator, SynthConfig};
 use rcvgrasp_core::PatchSpec;
 use rcvgrasp_model::burn_bridge::{net_from_tensors, tensors_of, BurnReference};
 use rcvgrasp_model::network::Net;
@@ -11,14 +10,8 @@ use rcvgrasp_model::train::train;
 use rcvgrasp_model::weights::WeightsHeader;
 use rcvgrasp_model::{LearnedScorer, NetConfig};
 
-fn twenty_patches(seed: u64) -> Vec<rcvgrasp_core::Patch> {
-    Generator::new(SynthConfig::default(), seed)
-        .unwrap()
-        .samples(0, 10)
-        .iter()
-        .flat_map(|s| [s.pair.a.clone(), s.pair.b.clone()])
-        .collect()
-}
+mod common;
+use common::twenty_patches;
 
 fn scorer_of(net: &Net, cfg: &NetConfig) -> LearnedScorer {
     let header = WeightsHeader::new(

@@ -87,10 +87,12 @@ pub struct DetectConfig {
     pub beta: f32,
     pub radius_k: usize,
     pub top_k: usize,
-    /// How candidate pairs are formed: along each contact's closing line, or among the samples.
+    /// How candidate pairs are formed: among the samples, along each contact's closing line, or
+    /// both.
     pub pairing: Pairing,
-    /// With [`Pairing::AllSamples`]: score every ordered pair (the thesis protocol) instead of
-    /// only those the gripper spans. (Closing-line pairs are always within the gripper's range.)
+    /// For the pairs among the samples ([`Pairing::AllSamples`], [`Pairing::Both`]): score every
+    /// ordered pair (the thesis protocol) instead of only those the gripper spans. (Closing-line
+    /// pairs are always within the gripper's range.)
     pub all_pairs: bool,
     pub approach_steps: usize,
 }
@@ -170,7 +172,7 @@ pub struct DetectStats {
     pub patches: usize,
     /// Closing-line partner patches (0 with [`Pairing::AllSamples`]).
     pub partners: usize,
-    /// Candidate pairs: all ordered pairs of sampled patches, or the closing-line pairs.
+    /// Candidate pairs: all ordered pairs of sampled patches, plus the closing-line pairs.
     pub pairs_total: usize,
     pub pairs_scored: usize,
     pub pairs_graspable: usize,
@@ -266,23 +268,20 @@ pub fn detect(
     let n = patches.len();
     let mut centres: Vec<P3> = patches.iter().map(|p| p.centre(spec)).collect();
     clock.lap("patches");
-    // Ordered pairs among the sampled contacts that the gripper spans (the thesis), with a patch
-    // of slack for estimation error.
-    let slack = spec.side / 4.0;
-    let sample_pairs = |centres: &[P3]| -> Vec<(usize, usize)> {
-        (0..n)
+    let mut pairs: Vec<(usize, usize)> = Vec::new();
+    if matches!(cfg.pairing, Pairing::AllSamples | Pairing::Both) {
+        // Ordered pairs among the sampled contacts that the gripper spans (the thesis), with a
+        // patch of slack for estimation error.
+        let slack = spec.side / 4.0;
+        stats.pairs_total += n * (n - 1);
+        pairs = (0..n)
             .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
             .filter(|&(i, j)| {
                 let d = norm(sub(centres[j], centres[i]));
                 cfg.all_pairs
                     || (d >= gripper.min_opening_m - slack && d <= gripper.max_opening_m + slack)
             })
-            .collect()
-    };
-    let mut pairs: Vec<(usize, usize)> = Vec::new();
-    if matches!(cfg.pairing, Pairing::AllSamples | Pairing::Both) {
-        stats.pairs_total += n * (n - 1);
-        pairs = sample_pairs(&centres);
+            .collect();
     }
     if matches!(cfg.pairing, Pairing::ClosingLine | Pairing::Both) {
         // Each contact's closing line starts at its patch centre along the patch plane's inward
