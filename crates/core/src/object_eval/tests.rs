@@ -1,6 +1,7 @@
 //! End to end on a box, where the right answer is known: opposite faces 50 and 70 mm apart fit
 //! the Piper gripper, the 120 mm pair does not.
 use super::*;
+use crate::cloud::PointCloud;
 use crate::detect::gripper::Gripper;
 use crate::detect::pairing::Pairing;
 use crate::mechanics::primitives::box_mesh;
@@ -16,27 +17,56 @@ fn small_protocol() -> ProtocolConfig {
     cfg
 }
 
+/// A 50 × 70 × 120 mm box: its truth and mesh cloud under the small protocol with `pairing`.
+struct BoxCase {
+    gripper: Gripper,
+    spec: PatchSpec,
+    cfg: ProtocolConfig,
+    truth: MeshTruth,
+    cloud: PointCloud,
+}
+
+impl BoxCase {
+    fn new(pairing: Pairing) -> Self {
+        let mesh = box_mesh([0.01, -0.02, 0.06], [0.025, 0.035, 0.06]);
+        let gripper = Gripper::load("piper").unwrap();
+        let mut cfg = small_protocol();
+        cfg.detect.pairing = pairing;
+        let truth = MeshTruth::new(&mesh, &gripper, &cfg, 7).unwrap();
+        let cloud = mesh_cloud(&mesh, 40_000, 7).unwrap();
+        Self {
+            gripper,
+            spec: PatchSpec::default(),
+            cfg,
+            truth,
+            cloud,
+        }
+    }
+
+    fn evaluate(&self, method: &Method) -> MethodResult {
+        evaluate_method(
+            &self.cloud,
+            CloudKind::Mesh,
+            &self.truth,
+            method,
+            &self.spec,
+            &self.gripper,
+            &self.cfg,
+        )
+        .unwrap()
+    }
+
+    fn analytic(&self) -> MethodResult {
+        let scorer = AnalyticScorer::new(self.spec, GraspConstraints::default());
+        self.evaluate(&Method::Scorer(&scorer))
+    }
+}
+
 #[test]
 fn analytic_scorer_on_a_box_keeps_valid_grasps() {
-    let mesh = box_mesh([0.01, -0.02, 0.06], [0.025, 0.035, 0.06]);
-    let gripper = Gripper::load("piper").unwrap();
-    let spec = PatchSpec::default();
     // The thesis protocol: all ordered pairs among the samples.
-    let mut cfg = small_protocol();
-    cfg.detect.pairing = Pairing::AllSamples;
-    let truth = MeshTruth::new(&mesh, &gripper, &cfg, 7).unwrap();
-    let cloud = mesh_cloud(&mesh, 40_000, 7).unwrap();
-    let scorer = AnalyticScorer::new(spec, GraspConstraints::default());
-    let r = evaluate_method(
-        &cloud,
-        CloudKind::Mesh,
-        &truth,
-        &Method::Scorer(&scorer),
-        &spec,
-        &gripper,
-        &cfg,
-    )
-    .unwrap();
+    let case = BoxCase::new(Pairing::AllSamples);
+    let r = case.analytic();
 
     // A contact on a corner may have no patch; every other pair is scored, both orders.
     let n = r.patches.unwrap();
@@ -74,16 +104,7 @@ fn analytic_scorer_on_a_box_keeps_valid_grasps() {
     assert!(r.coverage.unwrap() > 0.0);
 
     // The antipodal baseline on the same cloud also finds face pairs.
-    let a = evaluate_method(
-        &cloud,
-        CloudKind::Mesh,
-        &truth,
-        &Method::Antipodal,
-        &spec,
-        &gripper,
-        &cfg,
-    )
-    .unwrap();
+    let a = case.evaluate(&Method::Antipodal);
     assert_eq!(a.pairs_scored, None);
     assert!(a.candidates > 10);
     assert!(a.analytic_validity.percent.unwrap() > 50.0);
@@ -97,7 +118,7 @@ fn analytic_scorer_on_a_box_keeps_valid_grasps() {
     let report = ObjectReport {
         object: "box".into(),
         mesh: "box".into(),
-        graspable_surface_fraction: truth.surface.fraction(),
+        graspable_surface_fraction: case.truth.surface.fraction(),
         results: vec![r, a],
         errors: vec![],
     };
@@ -131,24 +152,7 @@ fn rendered_box_cloud_sees_both_sides() {
 
 #[test]
 fn closing_line_pairs_on_a_box_are_opposite_faces_and_hold() {
-    let mesh = box_mesh([0.01, -0.02, 0.06], [0.025, 0.035, 0.06]);
-    let gripper = Gripper::load("piper").unwrap();
-    let spec = PatchSpec::default();
-    let mut cfg = small_protocol();
-    cfg.detect.pairing = Pairing::ClosingLine;
-    let truth = MeshTruth::new(&mesh, &gripper, &cfg, 7).unwrap();
-    let cloud = mesh_cloud(&mesh, 40_000, 7).unwrap();
-    let scorer = AnalyticScorer::new(spec, GraspConstraints::default());
-    let r = evaluate_method(
-        &cloud,
-        CloudKind::Mesh,
-        &truth,
-        &Method::Scorer(&scorer),
-        &spec,
-        &gripper,
-        &cfg,
-    )
-    .unwrap();
+    let r = BoxCase::new(Pairing::ClosingLine).analytic();
     // Contacts on the 50 and 70 mm face pairs find a partner; those across 120 mm none.
     let pairs = r.pairs_scored.unwrap();
     assert!(
