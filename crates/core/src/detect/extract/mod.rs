@@ -26,6 +26,10 @@ const FIT_NEIGHBOURS: usize = 8;
 /// A patch whose grid is covered by real points on less than this fraction is refused (the
 /// contact sits on the cloud's border, where half the patch would be invented).
 const MIN_COVERAGE: f32 = 0.7;
+/// Points whose normal is more than 120° from the patch normal face away from the jaw (the back of
+/// a thin part). Every face a convex edge or corner presents to the jaw (≤ 90° away, plus normal
+/// noise) is kept.
+const BACK_FACING_COS: f32 = -0.5;
 
 pub struct PatchExtractor {
     pub spec: PatchSpec,
@@ -83,8 +87,12 @@ impl PatchExtractor {
         let [e1, e2, n] = self.frame(cloud, &index.within(&c, half), outward)?;
         // Everything that can land on the grid: the square's corners are √2·half away.
         let near = index.within(&c, half * 1.5);
+        let normals = cloud.normals.as_deref();
         let local: Vec<P3> = near
             .iter()
+            // The far side of a thin wall (a mug's inner face 3 mm behind its outer one) faces
+            // away from this jaw: it is the other contact's surface, not this patch's.
+            .filter(|&&i| normals.is_none_or(|ns| dot(ns[i], n) > BACK_FACING_COS))
             .map(|&i| {
                 let d = sub(cloud.points[i], c);
                 [dot(d, e1), dot(d, e2), dot(d, n)]

@@ -151,6 +151,34 @@ fn plane_patch_matches_a_synthetic_plane() {
     );
 }
 
+/// A 3 mm wall (a mug's rim): the patch on one face must be that face alone, the points of the
+/// other face 3 mm behind it (opposite normals) left out, or the heights average the two faces.
+#[test]
+fn thin_wall_patch_is_its_own_face_only() {
+    let spec = PatchSpec::default();
+    let wall = 0.003;
+    let c = cloud(80_000, |r| {
+        let (x, y) = (r.gen_range(-0.06..0.06), r.gen_range(-0.06..0.06));
+        if r.gen::<bool>() {
+            ([x, y, 0.0], [0.0, 0.0, 1.0])
+        } else {
+            ([x, y, -wall], [0.0, 0.0, -1.0])
+        }
+    });
+    let index = CloudIndex::new(&c.points);
+    let ex = PatchExtractor::new(spec, ExtractMode::Extent);
+    let top = ex.extract(&c, &index, nearest_index(&c, [0.0; 3])).unwrap();
+    compare(
+        &top,
+        &synthetic(Surface::default(), &spec),
+        &spec,
+        [0.0, 0.0, 1.0],
+        0.05e-3,
+    );
+    let bottom = ex.extract(&c, &index, nearest_index(&c, [0.0, 0.0, -wall])).unwrap();
+    assert!(bottom.xyz().all(|q| (q[2] + wall).abs() < 0.05e-3));
+}
+
 #[test]
 fn sphere_patch_matches_a_synthetic_sphere() {
     let spec = PatchSpec::default();
