@@ -1,16 +1,18 @@
-//! What the network sees of each patch, fast: [`prepare`] is an exact copy of the reference
-//! [`crate::preprocess::prepare`] (which training used to make the shipped models): same FPS, same
-//! kNN sets in the same order (distance, then index), with a vectorised FPS and a sampled threshold
-//! that leaves a few dozen kNN candidates to sort instead of a selection over all points; where the
-//! k-th and (k+1)-th distances tie (~1 query in 1 500 on the reference set) it falls back to
-//! [`crate::preprocess::nearest`], so the result is bit-identical in every case (tested).
+//! What the network sees of each patch: [`prepare`] canonicalises a patch
+//! ([`crate::preprocess::local_frame`]) and groups it for the two set-abstraction levels —
+//! farthest-point sampling from point 0, then each centre's k nearest points ordered by distance,
+//! then index. Both are the plain algorithms made fast, and tested bit-identical to a plain
+//! reference (`tests/model.rs`): a vectorised FPS, and a sampled threshold that leaves a few dozen
+//! kNN candidates to sort instead of a selection over all points; where the k-th and (k+1)-th
+//! distances tie (~1 query in 1 500 on the reference set) the kNN falls back to the brute-force
+//! [`crate::preprocess::nearest`], so ties resolve as the reference resolves them.
 use crate::config::NetConfig;
 use crate::preprocess::{local_frame, nearest, Prepared, SA1_IN};
 use rcvgrasp_core::geometry::P3;
 use rcvgrasp_core::{Patch, PatchSpec};
 
-/// Farthest-point sampling from point 0 — same picks as [`crate::preprocess::farthest_points`]
-/// (same distances, first maximum wins), on coordinate columns with 8 independent argmax lanes so
+/// Farthest-point sampling from point 0 (squared distances, the first maximum wins), on coordinate
+/// columns with 8 independent argmax lanes so
 /// the inner loop vectorises.
 fn farthest_points_into(
     xs: &[f32],
@@ -115,8 +117,8 @@ fn nearest_exact(
         .sample
         .select_nth_unstable_by(rank, |a, b| a.total_cmp(b))
         .1;
-    // Branch-free compaction of the points at or below t. The coordinates are finite (checked
-    // by the caller), so squared distances are ≥ +0.0 or +inf, never NaN, and `<=` agrees with
+    // Branch-free compaction of the points at or below t. The coordinates are finite (the
+    // caller's contract), so squared distances are ≥ +0.0 or +inf, never NaN, and `<=` agrees with
     // `total_cmp`.
     s.cand.clear();
     s.cand.resize(n, (0.0, 0));
@@ -161,7 +163,8 @@ pub struct PrepareScratch {
     nn: Vec<u32>,
 }
 
-/// Canonicalises and groups one patch: bit-identical to [`crate::preprocess::prepare`], faster.
+/// Canonicalises and groups one patch. Coordinates must be finite (`LearnedScorer::prepare`
+/// refuses others); non-finite ones give a meaningless grouping, not a panic.
 pub fn prepare(patch: &Patch, spec: &PatchSpec, cfg: &NetConfig) -> Prepared {
     prepare_with(patch, spec, cfg, &mut PrepareScratch::default())
 }
@@ -174,11 +177,6 @@ pub fn prepare_with(
     s: &mut PrepareScratch,
 ) -> Prepared {
     let (centre, n, xyz, normals) = local_frame(patch, spec);
-    if !xyz.iter().flatten().all(|v| v.is_finite()) {
-        // Only for input that `LearnedScorer::prepare` refuses anyway: keep the reference's
-        // behaviour (total order on NaN) without reasoning about it here.
-        return crate::preprocess::prepare(patch, spec, cfg);
-    }
     s.xs.clear();
     s.ys.clear();
     s.zs.clear();

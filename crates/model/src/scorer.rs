@@ -20,7 +20,7 @@ use std::time::Instant;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ShippedModel {
     /// Trained on contact-mechanics labels (friction cone μ = 0.35 at the pads' first touch,
-    /// stable under slip, 5–150 mm): the default (`weights/MODEL_CARD.md`).
+    /// stable under slip, 1–150 mm): the default (`weights/MODEL_CARD.md`).
     Mechanics,
     /// The thesis reproduction: trained on the thesis' constraint labels (99.8 % on the
     /// reference test set).

@@ -6,8 +6,9 @@
 //! moment estimates are not saved (burn 0.22 has no optimizer record) and restart from zero.
 use crate::batch::{pair_tensor, PatchBatch};
 use crate::burn_bridge::{net_from_tensors, tensors_of};
+use crate::grouping::prepare;
 use crate::network::Net;
-use crate::preprocess::{prepare, Prepared};
+use crate::preprocess::Prepared;
 use crate::run::{EpochMetrics, RunFiles, TrainConfig, TrainState};
 use crate::scorer::LearnedScorer;
 use crate::weights::{self, WeightsHeader};

@@ -2,9 +2,11 @@
 //! the slow one, the built-in weights are good, and bad weights files are refused.
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rcvgrasp_core::geometry::{dot, sub, P3};
 use rcvgrasp_core::scorer::PairScorer;
 use rcvgrasp_core::synth::{Generator, Preset, SynthConfig};
-use rcvgrasp_core::PatchSpec;
+use rcvgrasp_core::{Patch, PatchSpec};
+use rcvgrasp_model::preprocess::{local_frame, nearest, Prepared};
 use rcvgrasp_model::weights::{self, NamedTensor, Tensors, WeightsHeader};
 use rcvgrasp_model::{LearnedScorer, NetConfig, ShippedModel};
 use std::path::{Path, PathBuf};
@@ -283,7 +285,72 @@ fn fast_prepare_is_bit_identical_to_the_reference() {
     patches.push(flat);
     for (k, patch) in patches.iter().enumerate() {
         let a = rcvgrasp_model::grouping::prepare(patch, &spec, &cfg);
-        let b = rcvgrasp_model::preprocess::prepare(patch, &spec, &cfg);
+        let b = reference_prepare(patch, &spec, &cfg);
         assert!(a == b, "patch {k}: fast prepare differs from the reference");
     }
+}
+
+/// The plain algorithms the fast grouping must reproduce bit for bit: farthest-point sampling from
+/// point 0 (first maximum wins) and brute-force kNN ordered by distance, then index.
+fn reference_prepare(patch: &Patch, spec: &PatchSpec, cfg: &NetConfig) -> Prepared {
+    fn farthest_points(pts: &[P3], m: usize) -> Vec<usize> {
+        let mut dist = vec![f32::INFINITY; pts.len()];
+        let mut out = Vec::with_capacity(m);
+        let mut cur = 0;
+        for _ in 0..m {
+            out.push(cur);
+            let mut best = (0, -1.0f32);
+            for (i, p) in pts.iter().enumerate() {
+                let d = sub(*p, pts[cur]);
+                dist[i] = dist[i].min(dot(d, d));
+                if dist[i] > best.1 {
+                    best = (i, dist[i]);
+                }
+            }
+            cur = best.0;
+        }
+        out
+    }
+    let (centre, normal, xyz, normals) = local_frame(patch, spec);
+    let mut scratch = Vec::new();
+    let c1xyz: Vec<P3> = farthest_points(&xyz, cfg.s1)
+        .iter()
+        .map(|&i| xyz[i])
+        .collect();
+    let mut sa1 = Vec::new();
+    for c in &c1xyz {
+        for j in nearest(&xyz, c, cfg.k1, &mut scratch) {
+            let (p, q) = (xyz[j as usize], normals[j as usize]);
+            sa1.extend_from_slice(&[p[0] - c[0], p[1] - c[1], p[2] - c[2], q[0], q[1], q[2]]);
+        }
+    }
+    let (mut sa2_idx, mut sa2_rel, mut glob) = (Vec::new(), Vec::new(), Vec::new());
+    for ci in farthest_points(&c1xyz, cfg.s2) {
+        let c = c1xyz[ci];
+        glob.extend_from_slice(&c);
+        for j in nearest(&c1xyz, &c, cfg.k2, &mut scratch) {
+            let p = c1xyz[j as usize];
+            sa2_idx.push(j);
+            sa2_rel.extend_from_slice(&[p[0] - c[0], p[1] - c[1], p[2] - c[2]]);
+        }
+    }
+    Prepared {
+        centre,
+        normal,
+        sa1,
+        sa2_idx,
+        sa2_rel,
+        glob,
+    }
+}
+
+#[test]
+fn grouping_a_non_finite_patch_does_not_panic() {
+    let spec = PatchSpec::default();
+    let cfg = NetConfig::default();
+    let mut patch = twenty_patches(3).remove(0);
+    patch.points[5][0] = f32::NAN;
+    patch.points[9][2] = f32::INFINITY;
+    let p = rcvgrasp_model::grouping::prepare(&patch, &spec, &cfg);
+    assert_eq!(p.sa2_idx.len(), cfg.s2 * cfg.k2);
 }
