@@ -142,8 +142,10 @@ pub struct ContactMechanics {
     /// deliberately below the evaluation's μ = 0.5 (26.6°) and below rubber-on-plastic/cardboard
     /// (0.4–0.8), so what is learned is a margin, not the test's boundary.
     pub mu: f32,
-    /// Smallest jaw opening at contact (m): 5 mm, thin walls and handles; the gripper's own range
-    /// is applied at detection time, so one model serves every gripper.
+    /// Smallest jaw opening at contact (m): 1 mm, about two depth-noise σ of a near-range sensor,
+    /// the thinnest wall whose two faces a cloud still resolves (a mug's 3 mm rim is a pinch grasp
+    /// that holds). The gripper's own range is applied at detection time, so one model serves
+    /// every gripper.
     pub d_min: f32,
     /// Largest jaw opening at contact (m): 150 mm, wider than common parallel grippers
     /// (Robotiq 2F-140: 140 mm).
@@ -163,7 +165,7 @@ impl Default for ContactMechanics {
     fn default() -> Self {
         Self {
             mu: 0.35,
-            d_min: 0.005,
+            d_min: 0.001,
             d_max: 0.150,
             pad_width: 0.020,
             compliance: 0.0005,

@@ -97,7 +97,7 @@ pub enum ScorerKind {
 /// Built-in weights (`--weights FILE` overrides).
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ModelChoice {
-    /// Trained on contact-mechanics labels (friction cone μ = 0.35, slip-stable contacts, 5–150 mm).
+    /// Trained on contact-mechanics labels (friction cone μ = 0.35, slip-stable contacts, 1–150 mm).
     Mechanics,
     /// The thesis reproduction (the thesis' constraint labels: 20–80 mm, 8°, 10 mm).
     Thesis,

@@ -39,7 +39,7 @@ pub struct Args {
     #[arg(long)]
     pub max_minutes: Option<f64>,
     /// Label mode of the training data (and of the validation set): `mechanics` (parallel-jaw
-    /// contact mechanics, μ = 0.35, 5–150 mm) or `thesis`. Ignored with `--resume`: the run's
+    /// contact mechanics, μ = 0.35, 1–150 mm) or `thesis`. Ignored with `--resume`: the run's
     /// config.json wins, and a config without the field (every run before label modes) is thesis.
     #[arg(long, value_enum, default_value = "mechanics")]
     pub labels: LabelsArg,

@@ -17,8 +17,9 @@ use crate::mechanics::{antipodal_angle_deg, collides_with_mesh, force_closure, M
 use crate::Result;
 use serde::Serialize;
 
-/// Friction coefficients of the sweep; 0.5 is the headline value.
-pub const FRICTION_SWEEP: [f32; 4] = [0.2, 0.4, 0.5, 0.8];
+/// Friction coefficients of the sweep; 0.5 is the headline value, 0.3 a slippery object (the
+/// physical-quality target is set there too).
+pub const FRICTION_SWEEP: [f32; 5] = [0.2, 0.3, 0.4, 0.5, 0.8];
 /// The friction coefficient the headline numbers use.
 pub const HEADLINE_MU: f32 = 0.5;
 

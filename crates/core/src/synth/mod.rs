@@ -34,7 +34,7 @@ pub enum Labels {
     #[default]
     Thesis,
     /// Parallel-jaw contact mechanics ([`ContactMechanics`]: flat pads, first touch, friction
-    /// cones at μ = 0.35, slip stability, 5–150 mm) on the surfaces real objects present.
+    /// cones at μ = 0.35, slip stability, 1–150 mm) on the surfaces real objects present.
     Mechanics,
 }
 
