@@ -2,6 +2,7 @@
 use super::extract::{ExtractMode, PatchExtractor};
 use super::gripper::Gripper;
 use super::nms::{suppress, Candidate};
+use super::occlusion::{cloud_spacing, Occlusion};
 use super::pairing::{closing_line_partners, Pairing};
 use super::pose::{grasp_pose, GraspPose};
 use super::sampling::{sample_centres, Sampling};
@@ -350,6 +351,7 @@ pub fn detect(
     clock.lap("nms");
 
     let centroid = mean(c.points.iter().copied());
+    let occlusion = Occlusion::new(&c, cloud_spacing(&c.points, &index, cfg.preprocess.voxel));
     let normal_of = |k: usize| patches[k].plane_normal();
     let mut grasps = Vec::new();
     for cand in &kept {
@@ -362,6 +364,7 @@ pub fn detect(
         if let Some(p) = grasp_pose(
             &c.points,
             &index,
+            occlusion.as_ref(),
             c1,
             c2,
             preferred,

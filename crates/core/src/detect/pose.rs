@@ -14,6 +14,7 @@
 //! outside that extent and the palm are checked for collision. A grasp needing more than the
 //! gripper's maximum opening is refused.
 use super::gripper::Gripper;
+use super::occlusion::{Occlusion, MAX_UNKNOWN_SAMPLES};
 use crate::cloud::index::CloudIndex;
 use crate::geometry::{add, any_perpendicular, cross, dot, norm, normalize, scale, sub, P3};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
@@ -124,10 +125,13 @@ pub fn place_fingers(local: &[P3], g: &Gripper, span: f32) -> Option<(f32, f32)>
 
 /// The best collision-free pose for contacts `c1`, `c2`, trying `steps` approach directions about
 /// the closing axis, nearest to `preferred` (the direction from the sensor to the grasp) first;
-/// the jaws at each are placed by [`place_fingers`].
+/// the jaws at each are placed by [`place_fingers`]. With `occlusion`, a pose whose boxes reach
+/// into space no view saw is refused too ([`Occlusion`]).
+#[allow(clippy::too_many_arguments)]
 pub fn grasp_pose(
     points: &[P3],
     index: &CloudIndex,
+    occlusion: Option<&Occlusion>,
     c1: P3,
     c2: P3,
     preferred: P3,
@@ -181,6 +185,11 @@ pub fn grasp_pose(
         );
         if let Some((shift, width)) = place_fingers(&local, g, span) {
             let centre = add(mid, scale(y, shift));
+            if occlusion
+                .is_some_and(|o| o.unknown_samples(g, centre, axes, width) > MAX_UNKNOWN_SAMPLES)
+            {
+                continue;
+            }
             let m = Matrix3::from_columns(&axes.map(nalgebra::Vector3::from));
             let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m));
             let rotation = [
@@ -232,6 +241,7 @@ mod tests {
         let p = grasp_pose(
             &pts,
             &idx,
+            None,
             [-0.025, 0.0, 0.04],
             [0.025, 0.0, 0.04],
             [0.0, 0.0, -1.0],
@@ -260,6 +270,7 @@ mod tests {
         assert!(grasp_pose(
             &pts,
             &idx,
+            None,
             [-0.02, 0.0, 0.0],
             [0.02, 0.0, 0.0],
             [0.0, 0.0, -1.0],

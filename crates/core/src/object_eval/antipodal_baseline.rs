@@ -5,6 +5,7 @@
 use crate::cloud::index::CloudIndex;
 use crate::cloud::PointCloud;
 use crate::detect::gripper::Gripper;
+use crate::detect::occlusion::{cloud_spacing, Occlusion};
 use crate::detect::pipeline::{preferred_approach, Grasp};
 use crate::detect::pose::grasp_pose;
 use crate::geometry::{add, mean, scale};
@@ -43,6 +44,8 @@ pub fn antipodal_grasps(
     let pts = &cloud.points;
     let index = CloudIndex::new(pts);
     let centroid = mean(pts.iter().copied());
+    // The same unseen-space rule as `detect`, so both are judged by one collision model.
+    let occlusion = Occlusion::new(cloud, cloud_spacing(pts, &index, None));
     let mut grasps = Vec::new();
     for &(i, j, score) in &candidates {
         if grasps.len() >= top_k {
@@ -50,7 +53,16 @@ pub fn antipodal_grasps(
         }
         let (c1, c2) = (pts[i], pts[j]);
         let preferred = preferred_approach(cloud, scale(add(c1, c2), 0.5), centroid, true);
-        let Some(p) = grasp_pose(pts, &index, c1, c2, preferred, gripper, approach_steps) else {
+        let Some(p) = grasp_pose(
+            pts,
+            &index,
+            occlusion.as_ref(),
+            c1,
+            c2,
+            preferred,
+            gripper,
+            approach_steps,
+        ) else {
             continue;
         };
         grasps.push(Grasp::new(score, p, [c1, c2], [normals[i], normals[j]]));
