@@ -3,7 +3,9 @@
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+mod grasp_views;
 mod plots;
+mod viewer;
 
 pub mod commands;
 

@@ -6,14 +6,14 @@ use std::sync::Once;
 
 static FONT: Once = Once::new();
 
-fn font() {
+pub(crate) fn font() {
     FONT.call_once(|| {
         let bytes: &'static [u8] = include_bytes!("../assets/DejaVuSans.ttf");
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, bytes);
     });
 }
 
-fn err(e: impl std::fmt::Display) -> anyhow::Error {
+pub(crate) fn err(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow!("plotting failed: {e}")
 }
 
@@ -202,71 +202,4 @@ pub fn histograms(path: &Path, title: &str, series: &[(&str, Vec<f32>)]) -> Resu
             false,
         )],
     )
-}
-
-/// An orthographic picture of `points` (grey, shaded by depth) and `marks` (coloured), seen along
-/// `view` (unit), `up` roughly vertical in the image.
-pub fn cloud_picture(
-    path: &Path,
-    title: &str,
-    points: &[[f32; 3]],
-    marks: &[([f32; 3], RGBColor)],
-    view: [f32; 3],
-    up: [f32; 3],
-) -> Result<()> {
-    use rcvgrasp_core::geometry::{cross, dot, normalize};
-    font();
-    let v = normalize(view);
-    let right = normalize(cross(v, up));
-    let down = cross(v, right);
-    let all = points.iter().chain(marks.iter().map(|m| &m.0));
-    let proj: Vec<(f32, f32, f32)> = all
-        .map(|p| (dot(*p, right), dot(*p, down), dot(*p, v)))
-        .collect();
-    if proj.is_empty() {
-        return Err(anyhow!("nothing to draw"));
-    }
-    let (mut x0, mut x1, mut y0, mut y1, mut z0, mut z1) =
-        (f32::MAX, f32::MIN, f32::MAX, f32::MIN, f32::MAX, f32::MIN);
-    for &(x, y, z) in &proj {
-        (x0, x1, y0, y1, z0, z1) = (
-            x0.min(x),
-            x1.max(x),
-            y0.min(y),
-            y1.max(y),
-            z0.min(z),
-            z1.max(z),
-        );
-    }
-    let (w, h) = (800u32, 800u32);
-    let s = 0.9 * (w as f32 / (x1 - x0).max(1e-6)).min(h as f32 / (y1 - y0).max(1e-6));
-    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    let px = |x: f32, y: f32| {
-        (
-            ((x - cx) * s + w as f32 / 2.0) as i32,
-            ((y - cy) * s + h as f32 / 2.0 + 20.0) as i32,
-        )
-    };
-    let root = BitMapBackend::new(path, (w, h + 40)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    root.draw_text(title, &("sans-serif", 20).into_text_style(&root), (10, 8))
-        .map_err(err)?;
-    // Far points first so near ones cover them.
-    let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_by(|&a, &b| proj[b].2.total_cmp(&proj[a].2));
-    for i in order {
-        let (x, y, z) = proj[i];
-        let t = ((z - z0) / (z1 - z0).max(1e-6)).clamp(0.0, 1.0);
-        let g = (90.0 + 130.0 * t) as u8;
-        root.draw_pixel(px(x, y), &RGBColor(g, g, g)).map_err(err)?;
-        let p = px(x, y);
-        root.draw_pixel((p.0 + 1, p.1), &RGBColor(g, g, g))
-            .map_err(err)?;
-    }
-    for (k, (_, c)) in marks.iter().enumerate() {
-        let (x, y, _) = proj[points.len() + k];
-        root.draw(&Circle::new(px(x, y), 1, c.filled()))
-            .map_err(err)?;
-    }
-    root.present().map_err(err)
 }

@@ -423,6 +423,27 @@ fn detect_output_folder_missing() {
 }
 
 #[test]
+fn detect_html_under_a_file() {
+    let f = Fixtures::new();
+    let html = f.file.join("g.html");
+    refused(
+        &detect(
+            &f.demo,
+            &[
+                "--samples",
+                "20",
+                "--html",
+                &p(&html),
+                "--ply",
+                &p(&f.side_ply),
+            ],
+        ),
+        "g.html",
+    );
+    assert!(!f.side_ply.exists() && !html.exists());
+}
+
+#[test]
 fn detect_samples_beyond_the_quadratic_limit() {
     let f = Fixtures::new();
     refused(&detect(&f.demo, &["--samples", "5000000"]), "2..=2000");

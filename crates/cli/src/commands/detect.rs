@@ -106,6 +106,10 @@ pub struct Args {
     /// PNG picture of the cloud with the grasps drawn on it, seen from the sensor side.
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// Interactive 3-D page (one self-contained HTML file, opens offline in any browser): the
+    /// cloud, each gripper's fingers and palm, contacts and normals, the list of grasps.
+    #[arg(long)]
+    pub html: Option<PathBuf>,
     /// Print per-stage timings.
     #[arg(long)]
     pub timings: bool,
@@ -204,27 +208,28 @@ fn print_table(d: &Detection) {
     );
 }
 
-/// The cloud seen from its first viewpoint (or down the mean approach direction), grippers on top.
+/// Front, side and top views of the cloud with the grippers as shaded solids, the front one from
+/// the first sensor (or from above one side), coloured by score.
 pub fn picture(d: &Detection, gripper: &Gripper, path: &Path) -> anyhow::Result<()> {
-    use rcvgrasp_core::geometry::{mean, normalize, sub};
-    let marks = rcvgrasp_core::detect::output::marker_points_coloured(&d.grasps, gripper);
-    let centre = mean(d.cloud.points.iter().copied());
-    let view = match d.cloud.viewpoints.first() {
-        Some(v) => normalize(sub(centre, *v)),
-        None if !d.grasps.is_empty() => normalize(mean(d.grasps.iter().map(|g| g.approach))),
-        None => [0.0, 0.0, 1.0],
-    };
-    let up = if view[1].abs() > 0.9 {
-        [0.0, 0.0, -1.0]
-    } else {
-        [0.0, -1.0, 0.0]
-    };
-    let marks: Vec<_> = marks
-        .into_iter()
-        .map(|(p, c)| (p, plotters::style::RGBColor(c[0], c[1], c[2])))
-        .collect();
-    let title = format!("{} grasps (red 0.5 → green 1.0)", d.grasps.len());
-    crate::plots::cloud_picture(path, &title, &d.cloud.points, &marks, view, up)
+    use crate::grasp_views::{gripper_solids, three_views, Legend};
+    use crate::viewer::scene::{default_view, score_colour};
+    let centre = rcvgrasp_core::geometry::mean(d.cloud.points.iter().copied());
+    let (up, front) = default_view(&d.cloud.viewpoints, centre);
+    let solids = gripper_solids(&d.grasps, gripper, |k| score_colour(d.grasps[k].score));
+    let title = format!(
+        "{} grasps, gripper {} (fingers and palm as checked for collision)",
+        d.grasps.len(),
+        gripper.name
+    );
+    three_views(
+        path,
+        &title,
+        &d.cloud.points,
+        &solids,
+        up,
+        front,
+        &Legend::Score,
+    )
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -282,6 +287,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let bytes = std::fs::read(&tmp)?;
         let _ = std::fs::remove_file(&tmp);
         files.push((p, bytes));
+    }
+    if let Some(p) = &a.html {
+        let inputs = a
+            .inputs
+            .iter()
+            .map(|p| p.file_name().unwrap_or(p.as_os_str()).to_string_lossy())
+            .collect::<Vec<_>>()
+            .join(", ");
+        let page = crate::viewer::pages::detect_page(&d, &gripper, &inputs);
+        files.push((p, crate::viewer::page_html(&page)?.into_bytes()));
     }
     write_all(&files)?;
     for (p, _) in &files {

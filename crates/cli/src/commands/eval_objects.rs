@@ -3,13 +3,14 @@
 //! clouds — plus ACRONYM agreement; writes `report.md`, `report.json` and PNG figures. The measuring
 //! lives in `rcvgrasp_core::object_eval`; this file orchestrates and writes files.
 use super::{progress_bar, ModelArgs, ModelChoice, PairingArg};
-use crate::plots::{cloud_picture, grouped_bars, histograms, line_panels, Series};
+use crate::grasp_views::{gripper_solids, three_views, Legend};
+use crate::plots::{grouped_bars, histograms, line_panels, Series};
+use crate::viewer::pages::write_object_page;
+use crate::viewer::scene::{INVALID_COLOUR, VALID_COLOUR};
 use anyhow::{bail, Context};
-use plotters::style::RGBColor;
 use rcvgrasp_core::cloud::io::{load_mesh, load_mesh_with_warnings, Units};
 use rcvgrasp_core::datasets::load_acronym_npy;
 use rcvgrasp_core::detect::gripper::Gripper;
-use rcvgrasp_core::detect::output::marker_points_coloured;
 use rcvgrasp_core::detect::pairing::Pairing;
 use rcvgrasp_core::geometry::P3;
 use rcvgrasp_core::mesh::TriMesh;
@@ -123,10 +124,6 @@ fn picture_view(mesh: &TriMesh) -> (P3, P3) {
     (axis(order[0], -1.0), axis(order[2], 1.0))
 }
 
-fn rgb(c: [u8; 3]) -> RGBColor {
-    RGBColor(c[0], c[1], c[2])
-}
-
 fn pairing_note(p: Pairing) -> &'static str {
     match p {
         Pairing::ClosingLine => "pairs `closing-line`: each contact with the surfaces its closing line (inward patch normal; 2.5 mm cylinder widening into a 19.3° cone, the training labels' friction cone) crosses within the gripper's opening whose normal opposes it within 45°, a patch cut at each",
@@ -224,28 +221,41 @@ fn evaluate_object(
             }
             bar.inc(1);
         }
+        if kind == CloudKind::Rendered {
+            let file = out.join(format!("{name}_grasps.html"));
+            if let Err(e) = write_object_page(&file, &report, kind, &cloud, gripper, (view, up)) {
+                report
+                    .errors
+                    .push(format!("{}: 3-D page: {e:#}", kind.name()));
+            }
+        }
         // One picture per object, of the realistic case (keeps the report folder small).
         if let Some(r) = report
             .result(kind, "model")
             .filter(|_| kind == CloudKind::Rendered)
         {
-            let marks: Vec<(P3, RGBColor)> = marker_points_coloured(&r.detected, gripper)
-                .into_iter()
-                .map(|(p, c)| (p, rgb(c)))
-                .collect();
+            let valid = |k: usize| r.grasps.get(k).is_some_and(|g| g.check.valid(HEADLINE_MU));
+            let colour = |k| {
+                if valid(k) {
+                    VALID_COLOUR
+                } else {
+                    INVALID_COLOUR
+                }
+            };
             let file = out.join(format!("{name}_grasps.png"));
             let title = format!(
-                "{name} ({} cloud): model top {} grasps, red 0.5 → green 1.0",
+                "{name} ({} cloud): model top {} grasps, valid at μ = {HEADLINE_MU} on the true mesh",
                 kind.name(),
                 r.detected.len()
             );
-            if let Err(e) = cloud_picture(
+            if let Err(e) = three_views(
                 &file,
                 &title,
                 &thin(&cloud.points, PICTURE_POINTS),
-                &marks,
-                view,
+                &gripper_solids(&r.detected, gripper, colour),
                 up,
+                view,
+                &Legend::Validity,
             ) {
                 report.errors.push(format!("{}: picture: {e}", kind.name()));
             }

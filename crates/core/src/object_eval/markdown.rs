@@ -229,7 +229,7 @@ pub fn report_markdown(rep: &EvalReport) -> String {
     for o in &rep.objects {
         let _ = writeln!(
             s,
-            "- {0}: [precision]({0}_precision.png), [scores]({0}_scores.png), [model grasps on the rendered cloud]({0}_grasps.png)",
+            "- {0}: [precision]({0}_precision.png), [scores]({0}_scores.png), [model grasps on the rendered cloud]({0}_grasps.png), [3-D view of every method's top 10 on the rendered cloud, valid green, invalid red with the reason]({0}_grasps.html)",
             o.object
         );
     }

@@ -39,11 +39,20 @@ pub struct PhysicalCheck {
 impl PhysicalCheck {
     /// Valid for friction `mu`: contacts found, opening in range, no collision, force-closed.
     pub fn valid(&self, mu: f32) -> bool {
+        self.failure(mu).is_none()
+    }
+
+    /// Why the grasp is invalid for friction `mu` (the first check it fails, in words for the
+    /// report pages), or `None` when it is valid.
+    pub fn failure(&self, mu: f32) -> Option<&'static str> {
         match self.contacts {
-            Some((p1, n1, p2, n2)) => {
-                self.opening_ok && !self.collides && force_closure(p1, n1, p2, n2, mu)
+            None => Some("no contact"),
+            Some(_) if self.collides => Some("collision"),
+            Some(_) if !self.opening_ok => Some("opening out of range"),
+            Some((p1, n1, p2, n2)) if !force_closure(p1, n1, p2, n2, mu) => {
+                Some("outside the friction cone")
             }
-            None => false,
+            Some(_) => None,
         }
     }
 }
@@ -99,8 +108,21 @@ mod tests {
         // Too narrow an opening: the fingers cut the faces.
         let narrow = check_grasp(&idx, &grasp([0.0, 0.0, 0.035], 0.03), &g).unwrap();
         assert!(narrow.collides && !narrow.valid(0.8));
+        assert_eq!(narrow.failure(0.8), Some("collision"));
+        assert_eq!(c.failure(0.5), None);
         // Beside the box: nothing to close on.
         let miss = check_grasp(&idx, &grasp([0.0, 0.2, 0.035], 0.05), &g).unwrap();
         assert!(miss.contacts.is_none() && !miss.valid(0.8));
+        assert_eq!(miss.failure(0.8), Some("no contact"));
+        // The closing axis turned 30° about the approach: the closing line meets the faces
+        // outside a μ = 0.2 cone (11.3°) but inside a μ = 0.8 one (38.7°); at 70 mm the fingers
+        // clear the box.
+        let (s30, c30) = (0.5f32, 0.75f32.sqrt());
+        let mut tilted = grasp([0.0, 0.0, 0.035], 0.07);
+        tilted.rotation = [[0.0, c30, s30], [0.0, s30, -c30], [-1.0, 0.0, 0.0]];
+        let t = check_grasp(&idx, &tilted, &g).unwrap();
+        assert!(t.contacts.is_some() && !t.collides && t.opening_ok, "{t:?}");
+        assert_eq!(t.failure(0.2), Some("outside the friction cone"));
+        assert_eq!(t.failure(0.8), None);
     }
 }

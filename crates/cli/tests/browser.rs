@@ -1,0 +1,44 @@
+//! `detect --html` on the bundled demo, opened in headless Chromium: the scene renders, every
+//! returned grasp is listed and drawn, no JavaScript error, a picture that is not blank. CI
+//! installs chromium and runs this with `--include-ignored`.
+use std::path::PathBuf;
+use std::process::Command;
+
+mod common;
+use common::chromium;
+
+const BIN: &str = env!("CARGO_BIN_EXE_rcvgrasp");
+
+#[test]
+#[ignore = "needs chromium (apt-get install chromium)"]
+fn detect_html_renders_every_grasp_in_chromium() {
+    let dir = tempfile::tempdir().unwrap();
+    let demo = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/demo/006_mustard_bottle.ply"
+    ));
+    let out = Command::new(BIN)
+        .current_dir(dir.path())
+        .arg("detect")
+        .arg(&demo)
+        .args(["--out", "g.json", "--html", "g.html"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "detect failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("g.json")).unwrap()).unwrap();
+    let n = json["grasps"].as_array().unwrap().len();
+    assert!(n > 0, "the demo has grasps");
+    let shot = chromium::open(&dir.path().join("g.html"), dir.path());
+    shot.assert_clean(n);
+    // Grippers are drawn in their score colour (every demo grasp scores > 0.9: green).
+    let green = shot.count_pixels(|[r, g, b]| g as i32 > r as i32 + 60 && g as i32 > b as i32 + 60);
+    assert!(green > 5000, "{green} gripper-green pixels");
+    // The list shows each grasp's score as the JSON has it.
+    let first = format!("{:.3}", json["grasps"][0]["score"].as_f64().unwrap());
+    assert!(shot.dom.contains(&first), "score {first} not listed");
+}
