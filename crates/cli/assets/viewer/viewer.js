@@ -218,6 +218,8 @@ for (const g of grippers) {
     li.append(why);
   }
   li.addEventListener('click', () => { selected = selected === g ? null : g; refresh(); });
+  // Double-click: orbit about this grasp.
+  li.addEventListener('dblclick', () => { controls.target.copy(v3(g.grasp.position)); controls.update(); });
   g.item = li;
   list.append(li);
 }
