@@ -444,6 +444,28 @@ fn detect_html_under_a_file() {
 }
 
 #[test]
+fn detect_html_is_a_folder() {
+    let f = Fixtures::new();
+    let html = f.d.join("a-folder.html");
+    std::fs::create_dir(&html).unwrap();
+    refused(
+        &detect(
+            &f.demo,
+            &[
+                "--samples",
+                "20",
+                "--ply",
+                &p(&f.side_ply),
+                "--html",
+                &p(&html),
+            ],
+        ),
+        "a-folder.html: cannot write: it is a folder",
+    );
+    assert!(!f.side_ply.exists());
+}
+
+#[test]
 fn detect_samples_beyond_the_quadratic_limit() {
     let f = Fixtures::new();
     refused(&detect(&f.demo, &["--samples", "5000000"]), "2..=2000");

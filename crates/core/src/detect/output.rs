@@ -138,8 +138,8 @@ pub fn markers_ply(cloud: &PointCloud, grasps: &[Grasp], gripper: &Gripper) -> V
     )
 }
 
-/// Writes every `(path, bytes)` only after checking that each destination folder exists, each
-/// atomically ([`write_atomic`]).
+/// Writes every `(path, bytes)` only after checking that each destination folder exists and no
+/// destination is a folder, each atomically ([`write_atomic`]).
 pub fn write_all(files: &[(&Path, Vec<u8>)]) -> Result<()> {
     for (path, _) in files {
         let dir = path
@@ -151,6 +151,9 @@ pub fn write_all(files: &[(&Path, Vec<u8>)]) -> Result<()> {
                 path,
                 "cannot write: its folder does not exist",
             ));
+        }
+        if path.is_dir() {
+            return Err(CoreError::file(path, "cannot write: it is a folder"));
         }
     }
     for (path, bytes) in files {
