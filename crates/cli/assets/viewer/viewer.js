@@ -237,6 +237,13 @@ for (const id of ['show-cloud', 'show-hyp', 'show-grippers', 'show-contacts']) {
   document.getElementById(id).addEventListener('change', refresh);
 }
 
+// A link can start with parts hidden: `page.html#hide=cloud,hypothesised,grippers,contacts`.
+const hide = new URLSearchParams(location.hash.slice(1)).get('hide');
+const toggles = { cloud: 'show-cloud', hypothesised: 'show-hyp', grippers: 'show-grippers', contacts: 'show-contacts' };
+for (const part of (hide || '').split(',')) {
+  if (toggles[part]) document.getElementById(toggles[part]).checked = false;
+}
+
 resize();
 refresh();
 // What the browser test waits for: the first frame is drawn with every gripper in the scene.

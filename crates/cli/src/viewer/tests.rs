@@ -145,9 +145,19 @@ fn made_up_page_with_a_hypothesised_surface_renders_in_chromium() {
         "the hypothesised toggle is shown"
     );
     assert_eq!(shot.body_attr("data-point-sets").as_deref(), Some("2"));
-    // The hypothesised surface is drawn in its own orange beside the cube.
-    let orange = shot.count_pixels(|[r, g, b]| {
-        (r as i32 - 217).abs() < 30 && (g as i32 - 130).abs() < 30 && (b as i32 - 43).abs() < 40
-    });
-    assert!(orange > 2000, "{orange} orange pixels");
+    // The hypothesised surface is drawn in its own orange beside the cube, and its toggle
+    // (unticked by the link) hides it.
+    let orange = |s: &chromium::Shot| {
+        s.count_pixels(|[r, g, b]| {
+            (r as i32 - 217).abs() < 30 && (g as i32 - 130).abs() < 30 && (b as i32 - 43).abs() < 40
+        })
+    };
+    assert!(orange(&shot) > 2000, "{} orange pixels", orange(&shot));
+    let hidden = chromium::open_with(&page, dir.path(), "#hide=hypothesised");
+    hidden.assert_clean(3);
+    assert!(
+        orange(&hidden) < 50,
+        "{} orange pixels when hidden",
+        orange(&hidden)
+    );
 }

@@ -72,13 +72,22 @@ fn chromium(work: &Path, extra: &[String], url: &str) -> Vec<u8> {
 
 /// The page's DOM after its scripts ran and its screenshot.
 pub fn open(page: &Path, work: &Path) -> Shot {
-    let url = format!("file://{}", page.canonicalize().unwrap().display());
+    open_with(page, work, "")
+}
+
+/// [`open`] with a URL fragment (e.g. `#hide=cloud`).
+pub fn open_with(page: &Path, work: &Path, fragment: &str) -> Shot {
+    let url = format!(
+        "file://{}{fragment}",
+        page.canonicalize().unwrap().display()
+    );
     let dom = String::from_utf8(chromium(work, &["--dump-dom".into()], &url)).unwrap();
     let png = work.join("screenshot.png");
     chromium(work, &[format!("--screenshot={}", png.display())], &url);
     // For a person to look at (and for the README's picture): `RCVGRASP_SCREENSHOTS=DIR`.
     if let Ok(keep) = std::env::var("RCVGRASP_SCREENSHOTS") {
-        let name = page.file_stem().unwrap().to_string_lossy();
+        let tag: String = fragment.chars().filter(|c| c.is_alphanumeric()).collect();
+        let name = format!("{}{tag}", page.file_stem().unwrap().to_string_lossy());
         std::fs::copy(&png, Path::new(&keep).join(format!("{name}.png"))).unwrap();
     }
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));
