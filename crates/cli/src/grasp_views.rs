@@ -306,3 +306,79 @@ pub fn three_views(
     legend(&bottom, kind)?;
     root.present().map_err(err)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 60 mm cube's faces as points, and one top-down grasp across it scoring 1 (green).
+    fn cube() -> (Vec<P3>, Grasp) {
+        let mut pts = Vec::new();
+        for face in 0..6 {
+            let (axis, side) = (face / 2, if face % 2 == 0 { -0.03 } else { 0.03 });
+            for i in 0..30 {
+                for j in 0..30 {
+                    let mut p = [0.0; 3];
+                    p[axis] = side;
+                    p[(axis + 1) % 3] = -0.03 + 0.002 * i as f32;
+                    p[(axis + 2) % 3] = -0.03 + 0.002 * j as f32;
+                    pts.push(p);
+                }
+            }
+        }
+        let g = Grasp {
+            score: 1.0,
+            position: [0.0, 0.0, 0.02],
+            rotation: [[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]],
+            quaternion: [0.0, 0.0, 0.0, 1.0],
+            width: 0.06,
+            approach: [0.0, 0.0, -1.0],
+            contacts: [[-0.03, 0.0, 0.02], [0.03, 0.0, 0.02]],
+            contact_normals: [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]],
+        };
+        (pts, g)
+    }
+
+    #[test]
+    fn every_view_shows_the_cloud_and_the_shaded_gripper() {
+        let (pts, g) = cube();
+        let gripper = Gripper::load("piper").unwrap();
+        let solids = gripper_solids(std::slice::from_ref(&g), &gripper, |_| [0, 255, 40]);
+        assert_eq!(solids.len(), 3);
+        assert!(solids.iter().all(|s| s.faces.len() == 6));
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v.png");
+        let (up, front) = ([0.0, 0.0, 1.0], [0.0, 1.0, 0.0]);
+        three_views(&path, "cube", &pts, &solids, up, front, &Legend::Score).unwrap();
+        let decoder =
+            png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        let n = info.color_type.samples();
+        let (w, h) = (info.width as usize, info.height as usize);
+        // Per panel (thirds of the width, above the legend): grippers green in several shades
+        // (lit faces), cloud grey.
+        for panel in 0..3 {
+            let (mut green, mut grey) = (0, 0);
+            let mut shades = std::collections::BTreeSet::new();
+            for y in 40..h - 70 {
+                for x in panel * w / 3..(panel + 1) * w / 3 {
+                    let p = &buf[(y * w + x) * n..(y * w + x) * n + 3];
+                    if p[1] > 60 && p[1] as i32 > p[0] as i32 + 50 {
+                        green += 1;
+                        shades.insert(p[1] / 8);
+                    } else if p[0] == p[1] && p[0] < 230 && p[0] > 60 {
+                        grey += 1;
+                    }
+                }
+            }
+            assert!(green > 2000, "panel {panel}: {green} gripper pixels");
+            assert!(grey > 500, "panel {panel}: {grey} cloud pixels");
+            assert!(
+                shades.len() >= 2,
+                "panel {panel}: the gripper is not shaded"
+            );
+        }
+    }
+}
