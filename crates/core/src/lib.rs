@@ -10,6 +10,7 @@
 
 pub mod camera;
 pub mod cloud;
+pub mod completion;
 pub mod constraints;
 pub mod dataset;
 pub mod datasets;

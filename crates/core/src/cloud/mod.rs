@@ -16,3 +16,4 @@ pub mod index;
 pub mod inputs;
 pub mod io;
 pub mod preprocess;
+pub mod segmentation;

@@ -4,11 +4,13 @@ pub mod explain;
 pub mod extract;
 pub mod gripper;
 pub mod nms;
+pub mod obstacles;
 pub mod output;
 pub mod pairing;
 pub mod pipeline;
 pub mod pose;
 pub mod sampling;
+pub mod views;
 
 pub use extract::{ExtractMode, PatchExtractor};
 pub use pairing::Pairing;

@@ -2,9 +2,11 @@
 use super::extract::{ExtractMode, PatchExtractor};
 use super::gripper::Gripper;
 use super::nms::{suppress, Candidate};
+use super::obstacles::{unobserved_fraction, Obstacles};
 use super::pairing::{closing_line_partners, Pairing};
-use super::pose::{grasp_pose, GraspPose};
+use super::pose::{grasp_pose_with, GraspPose};
 use super::sampling::{sample_centres, Sampling};
+use super::views::{self, Mode, SingleView, SingleViewSummary, Views};
 use crate::cloud::index::CloudIndex;
 use crate::cloud::preprocess::{
     crop_box, estimate_normals, estimate_normals_at, remove_plane_ransac,
@@ -46,6 +48,16 @@ impl Preprocess {
 
     /// Crop, down-sample, remove outliers and the table.
     pub fn geometry(&self, cloud: PointCloud, seed: u64) -> PointCloud {
+        let mut c = self.geometry_keeping_plane(cloud);
+        if let Some(d) = self.remove_plane {
+            c = remove_plane_ransac(&c, d, 500, seed).0;
+        }
+        c
+    }
+
+    /// Crop, down-sample and remove outliers (the single-view path removes the table itself,
+    /// after it has taken the free space the table shows).
+    pub fn geometry_keeping_plane(&self, cloud: PointCloud) -> PointCloud {
         let mut c = cloud;
         if let Some((lo, hi)) = self.crop {
             c = crop_box(&c, lo, hi);
@@ -55,9 +67,6 @@ impl Preprocess {
         }
         if let Some((k, r)) = self.outliers {
             c = remove_statistical_outliers(&c, k, r);
-        }
-        if let Some(d) = self.remove_plane {
-            c = remove_plane_ransac(&c, d, 500, seed).0;
         }
         c
     }
@@ -95,6 +104,10 @@ pub struct DetectConfig {
     /// pairs are always within the gripper's range.)
     pub all_pairs: bool,
     pub approach_steps: usize,
+    /// One view (completion of the hidden side) or several ([`views`]).
+    pub views: Views,
+    /// On the single-view path: hypothesise the hidden side (else observed surface only).
+    pub completion: bool,
 }
 
 impl Default for DetectConfig {
@@ -112,6 +125,8 @@ impl Default for DetectConfig {
             pairing: Pairing::default(),
             all_pairs: false,
             approach_steps: 24,
+            views: Views::Auto,
+            completion: true,
         }
     }
 }
@@ -131,6 +146,16 @@ pub struct Grasp {
     /// past them, the jaws first meet it instead (the opening then exceeds their distance).
     pub contacts: [P3; 2],
     pub contact_normals: [P3; 2],
+    /// Per contact: measured (`true`) or on the hypothesised hidden surface (`false`, single
+    /// views only).
+    pub contacts_observed: [bool; 2],
+    /// The object (cluster) grasped, on the single-view path.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cluster: Option<usize>,
+    /// Share of the gripper's volume at the pose that the sensor did not see (single views): the
+    /// risk of unseen geometry; that part was checked against the hypothesised surface only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gripper_unobserved_fraction: Option<f32>,
 }
 
 impl Grasp {
@@ -144,6 +169,9 @@ impl Grasp {
             approach: p.approach,
             contacts,
             contact_normals,
+            contacts_observed: [true; 2],
+            cluster: None,
+            gripper_unobserved_fraction: None,
         }
     }
 }
@@ -165,6 +193,8 @@ pub fn preferred_approach(cloud: &PointCloud, mid: P3, centroid: P3, had_normals
 
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct DetectStats {
+    /// `multi` (two-sided) or `single` (one view: hidden side hypothesised).
+    pub views: &'static str,
     pub points_in: usize,
     pub points_used: usize,
     pub samples: usize,
@@ -181,6 +211,9 @@ pub struct DetectStats {
     /// `poses_tried − collision_free` were lost to collision or to the maximum opening.
     pub poses_tried: usize,
     pub collision_free: usize,
+    /// Single views: objects found, hypothesised points added.
+    pub clusters: usize,
+    pub hypothesised_points: usize,
     pub timings_ms: BTreeMap<String, f64>,
 }
 
@@ -193,6 +226,10 @@ pub struct Detection {
     pub kept: Vec<Candidate>,
     pub centres: Vec<P3>,
     pub patches: Vec<Patch>,
+    /// Per point of `cloud`: hypothesised, not measured (all false on the two-sided path).
+    pub hypothesised: Vec<bool>,
+    /// What the single-view path did.
+    pub single_view: Option<SingleViewSummary>,
 }
 
 struct Clock(BTreeMap<String, f64>, Instant);
@@ -230,8 +267,32 @@ pub fn detect(
         ..Default::default()
     };
     let had_normals = cloud.normals.is_some();
-    let c = cfg.preprocess.geometry(cloud, cfg.seed);
-    clock.lap("preprocess");
+    let mode = cfg.views.resolve(&cloud)?;
+    let (c, single) = match mode {
+        Mode::Multi => {
+            stats.views = "multi";
+            let c = cfg.preprocess.geometry(cloud, cfg.seed);
+            clock.lap("preprocess");
+            (c, None)
+        }
+        Mode::Single { viewpoint, assumed } => {
+            stats.views = "single";
+            let c = cfg.preprocess.geometry_keeping_plane(cloud);
+            clock.lap("preprocess");
+            let (c, sv) = views::prepare(
+                c,
+                viewpoint,
+                assumed,
+                &cfg.preprocess,
+                cfg.completion,
+                cfg.seed,
+            )?;
+            stats.clusters = sv.summary.clusters.len();
+            stats.hypothesised_points = sv.hypothesised.iter().filter(|&&h| h).count();
+            clock.lap("single_view");
+            (c, Some(sv))
+        }
+    };
     if c.points.len() < 50 {
         return Err(CoreError::Input(format!(
             "only {} points are left after preprocessing; a patch needs a few hundred",
@@ -307,6 +368,18 @@ pub fn detect(
         pairs.extend(found.pairs.iter().map(|&(k, m)| (k, n + m)));
     }
     stats.patches = patches.len();
+    // Single views: each patch's cluster and whether it lies on the hypothesised surface (the
+    // majority of the 5 cloud points nearest its centre); pairs stay within one object.
+    let origin: Vec<(u32, bool)> = match &single {
+        Some(sv) => centres
+            .iter()
+            .map(|p| patch_origin(&index, sv, *p))
+            .collect(),
+        None => vec![(0, false); centres.len()],
+    };
+    if single.is_some() {
+        pairs.retain(|&(i, j)| origin[i].0 == origin[j].0);
+    }
     let radii: Vec<f32> = idx
         .iter()
         .map(|&i| index.kth_distance(&c.points[i], cfg.radius_k))
@@ -359,7 +432,14 @@ pub fn detect(
         stats.poses_tried += 1;
         let (c1, c2) = (centres[cand.i], centres[cand.j]);
         let preferred = preferred_approach(&c, scale(add(c1, c2), 0.5), centroid, had_normals);
-        if let Some(p) = grasp_pose(
+        let obstacles = single.as_ref().map(|sv| Obstacles {
+            points: &c.points,
+            index: &index,
+            hypothesised: &sv.hypothesised,
+            support: sv.summary.support_plane,
+        });
+        let accept = |p: &GraspPose| obstacles.as_ref().is_none_or(|o| o.accept(p, gripper));
+        if let Some(p) = grasp_pose_with(
             &c.points,
             &index,
             c1,
@@ -367,16 +447,26 @@ pub fn detect(
             preferred,
             gripper,
             cfg.approach_steps,
+            &accept,
         ) {
             if p.width < gripper.min_opening_m || p.width > gripper.max_opening_m {
                 continue;
             }
-            grasps.push(Grasp::new(
+            let risk = single
+                .as_ref()
+                .map(|sv| unobserved_fraction(&p, gripper, &sv.image, sv.tol));
+            let mut g = Grasp::new(
                 cand.score,
                 p,
                 [c1, c2],
                 [normal_of(cand.i), normal_of(cand.j)],
-            ));
+            );
+            if single.is_some() {
+                g.contacts_observed = [!origin[cand.i].1, !origin[cand.j].1];
+                g.cluster = Some(origin[cand.i].0 as usize);
+                g.gripper_unobserved_fraction = risk;
+            }
+            grasps.push(g);
         }
     }
     stats.collision_free = grasps.len();
@@ -384,6 +474,10 @@ pub fn detect(
     stats.timings_ms = clock.0;
     let total: f64 = stats.timings_ms.values().sum();
     stats.timings_ms.insert("total".into(), total);
+    let (hypothesised, single_view) = match single {
+        Some(sv) => (sv.hypothesised, Some(sv.summary)),
+        None => (vec![false; c.points.len()], None),
+    };
     Ok(Detection {
         grasps,
         stats,
@@ -391,5 +485,16 @@ pub fn detect(
         kept,
         centres,
         patches,
+        hypothesised,
+        single_view,
     })
+}
+
+/// The cluster of the cloud point nearest `p` and whether most of the 5 nearest are
+/// hypothesised.
+fn patch_origin(index: &CloudIndex, sv: &SingleView, p: P3) -> (u32, bool) {
+    let near = index.nearest(&p, 5);
+    let hyp = near.iter().filter(|&&i| sv.hypothesised[i]).count();
+    let cluster = near.first().map_or(0, |&i| sv.cluster[i]);
+    (cluster, 2 * hyp > near.len())
 }

@@ -134,6 +134,22 @@ pub fn grasp_pose(
     g: &Gripper,
     steps: usize,
 ) -> Option<GraspPose> {
+    grasp_pose_with(points, index, c1, c2, preferred, g, steps, &|_| true)
+}
+
+/// [`grasp_pose`], where a pose must also pass `accept` (further obstacles: a support plane, the
+/// way in); a refused approach makes the search try the next one.
+#[allow(clippy::too_many_arguments)]
+pub fn grasp_pose_with(
+    points: &[P3],
+    index: &CloudIndex,
+    c1: P3,
+    c2: P3,
+    preferred: P3,
+    g: &Gripper,
+    steps: usize,
+    accept: &dyn Fn(&GraspPose) -> bool,
+) -> Option<GraspPose> {
     let mid = scale(add(c1, c2), 0.5);
     let span = norm(sub(c2, c1));
     if span > g.max_opening_m {
@@ -188,13 +204,16 @@ pub fn grasp_pose(
                 [axes[0][1], axes[1][1], axes[2][1]],
                 [axes[0][2], axes[1][2], axes[2][2]],
             ];
-            return Some(GraspPose {
+            let pose = GraspPose {
                 position: centre,
                 rotation,
                 quaternion: [q.i, q.j, q.k, q.w],
                 width,
                 approach: x,
-            });
+            };
+            if accept(&pose) {
+                return Some(pose);
+            }
         }
     }
     None

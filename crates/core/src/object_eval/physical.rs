@@ -84,6 +84,9 @@ mod tests {
             approach: [0.0, 0.0, -1.0],
             contacts: [[0.0; 3]; 2],
             contact_normals: [[0.0; 3]; 2],
+            contacts_observed: [true; 2],
+            cluster: None,
+            gripper_unobserved_fraction: None,
         }
     }
 

@@ -3,6 +3,7 @@
 //! protocol evaluates on ([`setup`]: mesh samples and a simulated two-view capture).
 pub mod render;
 pub mod setup;
+pub mod single_view;
 
 pub use render::{
     depth_to_world_cloud, look_at, opposing_cameras, render_depth, render_depth_noisy,

@@ -231,3 +231,35 @@ fn border_contacts_are_refused() {
         .extract(&c, &CloudIndex::new(&c.points), corner)
         .is_none());
 }
+
+/// Single-view completion mirrors observed points (a reflection reverses the handedness of the
+/// point set). The patch cut on the mirrored surface must still be laid out like a synthetic
+/// patch: right-handed about the mirrored outward normal, same shape.
+#[test]
+fn a_patch_cut_on_a_mirrored_surface_keeps_the_training_layout() {
+    use crate::completion::MirrorPlane;
+    let spec = PatchSpec::default();
+    let r = 0.025;
+    let c = cylinder(r);
+    let plane = MirrorPlane {
+        normal: [1.0, 0.0, 0.0],
+        offset: 0.01,
+    };
+    let normals = c.normals.as_ref().unwrap();
+    let m = PointCloud {
+        points: c.points.iter().map(|&p| plane.reflect(p)).collect(),
+        normals: Some(normals.iter().map(|&n| plane.reflect_dir(n)).collect()),
+        viewpoints: vec![],
+    };
+    let ex = PatchExtractor::new(spec, ExtractMode::Extent);
+    let centre = nearest_index(&c, [r, 0.0, 0.0]);
+    let outward = m.normals.as_ref().unwrap()[centre];
+    let p = ex
+        .extract_oriented(&m, &CloudIndex::new(&m.points), centre, outward)
+        .unwrap();
+    let s = Surface {
+        curvature: Some((1.0 / r, 0.0, 0.0)),
+        ..Default::default()
+    };
+    compare(&p, &synthetic(s, &spec), &spec, outward, 0.15e-3);
+}

@@ -1,0 +1,73 @@
+//! Completing what one camera could not see: the hidden side of each object hypothesised by mirror
+//! symmetry ([`symmetry`]) and checked against the free space the sensor observed
+//! ([`visibility`]). Used by `detect` on single views ([`crate::detect::views`]); the hypothesised
+//! points are always marked as such, never mixed silently with measurements.
+pub mod symmetry;
+pub mod visibility;
+
+#[cfg(test)]
+mod tests;
+
+pub use symmetry::{MirrorPlane, PlaneScore, Scene};
+pub use visibility::{RangeImage, Space};
+
+use crate::geometry::P3;
+use serde::Serialize;
+
+/// The completion of one cluster.
+#[derive(Clone, Debug, Serialize)]
+pub struct ClusterCompletion {
+    /// The chosen plane and how the view judged it (the best-scoring one when rejected).
+    pub plane: Option<PlaneScore>,
+    /// Whether a hypothesised surface was added.
+    pub completed: bool,
+    /// Hypothesised points added.
+    pub hypothesised_points: usize,
+    /// Why the cluster was not completed, when it was not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub why_not: Option<String>,
+    #[serde(skip)]
+    pub points: Vec<P3>,
+    #[serde(skip)]
+    pub normals: Vec<P3>,
+}
+
+/// Mirrors the cluster `points` (outward `normals`) across the best plane the view supports
+/// ([`symmetry::select_plane`]); `dedupe` (m): mirrored points this close to an observed one are
+/// dropped.
+pub fn complete_cluster(
+    points: &[P3],
+    normals: &[P3],
+    scene: &Scene,
+    dedupe: f32,
+) -> ClusterCompletion {
+    let plane = symmetry::select_plane(points, scene);
+    let mut out = ClusterCompletion {
+        plane,
+        completed: false,
+        hypothesised_points: 0,
+        why_not: None,
+        points: Vec::new(),
+        normals: Vec::new(),
+    };
+    match plane {
+        None => out.why_not = Some("no candidate plane".into()),
+        Some(p) if !p.acceptable() => {
+            out.why_not = Some(format!(
+                "no symmetry plane agrees with the view: the best puts {:.0} % of the mirrored points where the sensor saw free space, outside the object's outline or under the table, and {:.0} % behind the observed surface (limits {:.0} %, {:.0} %)",
+                100.0 * p.violation,
+                100.0 * p.hidden,
+                100.0 * symmetry::MAX_VIOLATION,
+                100.0 * symmetry::MIN_HIDDEN
+            ))
+        }
+        Some(p) => {
+            let (q, n) = symmetry::mirrored_surface(points, normals, &p.plane, scene, dedupe);
+            out.completed = !q.is_empty();
+            out.hypothesised_points = q.len();
+            out.points = q;
+            out.normals = n;
+        }
+    }
+    out
+}

@@ -1,0 +1,272 @@
+//! The hidden side of an object seen from one camera, hypothesised by mirror symmetry.
+//!
+//! Most household objects have a plane of mirror symmetry, and for an object standing on a table
+//! it is usually perpendicular to the table (Bohg et al., ICRA 2011, "Mind the gap"); lying
+//! objects (tools) are often symmetric about a plane parallel to it. Mirroring the observed
+//! surface across the right plane puts a copy where the sensor could not look. The plane is
+//! searched, not assumed: every candidate is judged by what the sensor saw ([`RangeImage`]):
+//!
+//! * a mirrored point in **observed empty space** (in front of the surface measured along its ray)
+//!   contradicts the measurement; one **outside every measured ray** contradicts the silhouette
+//!   (the whole object, hidden side included, projects inside its observed outline) or cannot be
+//!   checked; one **below the supporting table** is impossible: these are violations;
+//! * a mirrored point **behind** the measured surface is consistent and new: it completes; one
+//!   **on** the measured surface is consistent and confirms (a face mirrored onto itself).
+//!
+//! A plane is acceptable when its violations stay under [`MAX_VIOLATION`] and it completes (puts
+//! behind the observed surface) at least [`MIN_HIDDEN`] of the mirrored points — a plane that
+//! only maps the visible surface onto itself explains the view but hypothesises nothing. Of the
+//! acceptable planes, those within [`VIOLATION_SLACK`] of the fewest violations are equally
+//! supported by the view, and of those the one that moves the surface least is kept: the
+//! tightest object consistent with the observation (a plane farther behind also explains the
+//! view but invents volume the view does not demand). The visibility test cannot see a mirrored
+//! point closer than its range tolerance to the measured surface, so the tightest plane it admits
+//! lies up to half the tolerance in front of the tightest consistent one: the kept plane is moved
+//! back (away from the observed points) by half the tolerance. A cluster without an acceptable
+//! plane is left uncompleted, and the caller says so.
+//!
+//! Normals: a reflection maps the outward normal `n` of an observed point to `n − 2(n·m)m`, the
+//! outward normal of the mirrored surface (a reflection keeps inside inside), so hypothesised
+//! points carry exact outward normals of the hypothesis and never go through the "toward the
+//! viewpoint" orientation, which would point them into the object. Reflection reverses the
+//! handedness of point *sets*, but patches are resampled onto a right-handed grid built from the
+//! outward normal ([`crate::detect::extract`]), so a patch cut on mirrored points is a patch of the
+//! mirrored surface in the same layout the network was trained on (tested in `tests.rs`).
+use super::visibility::{RangeImage, Space};
+use crate::cloud::index::CloudIndex;
+use crate::geometry::{add, any_perpendicular, cross, dot, normalize, scale, sub, P3};
+
+/// Margin of violation share within which two planes count as equally supported: one point in 50
+/// (edge pixels and noise flip a few points between classes).
+pub const VIOLATION_SLACK: f32 = 0.02;
+/// Largest share of mirrored points that may contradict the view.
+pub const MAX_VIOLATION: f32 = 0.25;
+/// Smallest share of mirrored points that must land in hidden space for a useful completion.
+pub const MIN_HIDDEN: f32 = 0.25;
+/// Points of a cluster used to score each candidate plane (spread by stride).
+const SCORE_POINTS: usize = 1500;
+/// Plane directions tried: every 10° about the table normal, or within 60° of the view ray.
+const AZIMUTH_STEP_DEG: f32 = 10.0;
+
+/// A plane `normal · p = offset` (unit normal).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct MirrorPlane {
+    pub normal: P3,
+    pub offset: f32,
+}
+
+impl MirrorPlane {
+    pub fn reflect(&self, p: P3) -> P3 {
+        sub(
+            p,
+            scale(self.normal, 2.0 * (dot(self.normal, p) - self.offset)),
+        )
+    }
+    pub fn reflect_dir(&self, n: P3) -> P3 {
+        sub(n, scale(self.normal, 2.0 * dot(self.normal, n)))
+    }
+}
+
+/// How a plane was judged.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PlaneScore {
+    pub plane: MirrorPlane,
+    /// Share of mirrored points behind the observed surface.
+    pub hidden: f32,
+    /// Share in observed empty space, outside every measured ray, or under the table.
+    pub violation: f32,
+    /// Mean distance a point moves (m).
+    pub displacement: f32,
+}
+
+impl PlaneScore {
+    pub fn acceptable(&self) -> bool {
+        self.violation <= MAX_VIOLATION && self.hidden >= MIN_HIDDEN
+    }
+}
+
+/// What the search needs to know about the scene.
+#[derive(Clone, Copy, Debug)]
+pub struct Scene<'a> {
+    pub image: &'a RangeImage,
+    /// The supporting plane `[a, b, c, d]` (`a x + b y + c z + d = 0`, unit normal toward the
+    /// camera side), when one was found.
+    pub support: Option<[f32; 4]>,
+    /// Range tolerance of the visibility test (m).
+    pub tol: f32,
+}
+
+impl Scene<'_> {
+    fn below_support(&self, p: P3) -> bool {
+        self.support
+            .is_some_and(|s| dot([s[0], s[1], s[2]], p) + s[3] < -self.tol)
+    }
+
+    /// Whether a hypothesised point contradicts the view, is hidden, or neither.
+    pub fn judge(&self, p: P3) -> (bool, bool) {
+        if self.below_support(p) {
+            return (true, false);
+        }
+        match self.image.classify(p, self.tol) {
+            Space::Empty | Space::Unknown => (true, false),
+            Space::Hidden => (false, true),
+            Space::Surface => (false, false),
+        }
+    }
+}
+
+fn score_plane(points: &[P3], plane: MirrorPlane, scene: &Scene) -> PlaneScore {
+    let (mut hidden, mut bad, mut moved) = (0usize, 0usize, 0.0f32);
+    for &p in points {
+        let q = plane.reflect(p);
+        moved += 2.0 * (dot(plane.normal, p) - plane.offset).abs();
+        let (v, h) = scene.judge(q);
+        bad += v as usize;
+        hidden += h as usize;
+    }
+    let n = points.len().max(1) as f32;
+    PlaneScore {
+        plane,
+        hidden: hidden as f32 / n,
+        violation: bad as f32 / n,
+        displacement: moved / n,
+    }
+}
+
+/// Candidate plane normals: perpendicular to the table every 10° plus the table normal itself;
+/// without a table, the view ray and rings at 15°–60° around it.
+fn directions(view: P3, support: Option<[f32; 4]>) -> Vec<P3> {
+    let step = AZIMUTH_STEP_DEG.to_radians();
+    match support {
+        Some(s) => {
+            let up = normalize([s[0], s[1], s[2]]);
+            let e1 = normalize(any_perpendicular(up));
+            let e2 = cross(up, e1);
+            let mut v: Vec<P3> = (0..(180.0 / AZIMUTH_STEP_DEG) as usize)
+                .map(|k| {
+                    let a = k as f32 * step;
+                    add(scale(e1, a.cos()), scale(e2, a.sin()))
+                })
+                .collect();
+            v.push(up);
+            v
+        }
+        None => {
+            let e1 = normalize(any_perpendicular(view));
+            let e2 = cross(view, e1);
+            let mut v = vec![view];
+            for tilt_deg in [15.0f32, 30.0, 45.0, 60.0] {
+                let t = tilt_deg.to_radians();
+                let ring = (360.0 / (2.0 * AZIMUTH_STEP_DEG * (tilt_deg / 15.0).min(2.0))) as usize;
+                for k in 0..ring {
+                    let a = k as f32 / ring as f32 * std::f32::consts::TAU;
+                    let side = add(scale(e1, a.cos()), scale(e2, a.sin()));
+                    v.push(normalize(add(scale(view, t.cos()), scale(side, t.sin()))));
+                }
+            }
+            v
+        }
+    }
+}
+
+/// Every candidate plane for the cluster `points` (offsets across the cluster's extent along each
+/// direction, in steps of 1 mm or 1/64 of the extent), scored.
+pub fn candidate_planes(points: &[P3], scene: &Scene) -> Vec<PlaneScore> {
+    if points.is_empty() {
+        return Vec::new();
+    }
+    let step = (points.len() / SCORE_POINTS).max(1);
+    let probe: Vec<P3> = points.iter().step_by(step).copied().collect();
+    let centroid = crate::geometry::mean(probe.iter().copied());
+    let view = normalize(sub(centroid, scene.image.viewpoint));
+    directions(view, scene.support)
+        .into_iter()
+        .flat_map(|m| {
+            let (lo, hi) = probe.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
+                let t = dot(m, *p);
+                (lo.min(t), hi.max(t))
+            });
+            let ds = ((hi - lo) / 64.0).max(0.001);
+            let n = ((hi - lo) / ds) as usize + 1;
+            let probe = &probe;
+            (0..=n).map(move |k| {
+                let plane = MirrorPlane {
+                    normal: m,
+                    offset: lo + k as f32 * ds,
+                };
+                score_plane(probe, plane, scene)
+            })
+        })
+        .collect()
+}
+
+/// [`choose_plane`], then the acceptable plane moved back by half the tolerance (module doc) and
+/// re-scored.
+pub fn select_plane(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
+    let scored = candidate_planes(points, scene);
+    let pick = choose_plane(&scored)?;
+    if !pick.acceptable() {
+        return Some(pick);
+    }
+    let p = pick.plane;
+    let side: f32 = points
+        .iter()
+        .map(|q| dot(p.normal, *q) - p.offset)
+        .sum::<f32>()
+        .signum();
+    let back = MirrorPlane {
+        normal: p.normal,
+        offset: p.offset - side * scene.tol / 2.0,
+    };
+    let step = (points.len() / SCORE_POINTS).max(1);
+    let probe: Vec<P3> = points.iter().step_by(step).copied().collect();
+    let moved = score_plane(&probe, back, scene);
+    Some(if moved.acceptable() { moved } else { pick })
+}
+
+/// The plane the module doc selects, or, when none is acceptable, the one with the fewest
+/// violations among those that complete anything (the caller reports it and does not complete).
+pub fn choose_plane(scored: &[PlaneScore]) -> Option<PlaneScore> {
+    let fewest = scored
+        .iter()
+        .filter(|s| s.acceptable())
+        .map(|s| s.violation)
+        .fold(f32::MAX, f32::min);
+    let pick = scored
+        .iter()
+        .filter(|s| s.acceptable() && s.violation <= fewest + VIOLATION_SLACK)
+        .min_by(|a, b| a.displacement.total_cmp(&b.displacement));
+    pick.or_else(|| {
+        scored
+            .iter()
+            .filter(|s| s.hidden > 0.0)
+            .min_by(|a, b| a.violation.total_cmp(&b.violation))
+    })
+    .copied()
+}
+
+/// The hypothesised surface: the cluster mirrored across `plane`, without the points that
+/// contradict the view and those that fall within `dedupe` of an observed point (there the
+/// observation already holds the surface). Returns points and their outward normals.
+pub fn mirrored_surface(
+    points: &[P3],
+    normals: &[P3],
+    plane: &MirrorPlane,
+    scene: &Scene,
+    dedupe: f32,
+) -> (Vec<P3>, Vec<P3>) {
+    let index = CloudIndex::new(points);
+    points
+        .iter()
+        .zip(normals)
+        .filter_map(|(&p, &n)| {
+            let q = plane.reflect(p);
+            let (bad, _) = scene.judge(q);
+            let near = index
+                .nearest_with_distances(&q, 1)
+                .first()
+                .is_some_and(|&(_, d2)| d2 <= dedupe * dedupe);
+            (!bad && !near).then(|| (q, plane.reflect_dir(n)))
+        })
+        .unzip()
+}

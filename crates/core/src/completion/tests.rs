@@ -1,0 +1,124 @@
+//! A box standing on a table, seen by one camera: the completion must put the hidden faces where
+//! they are, with outward normals, and turn a view with no grasp into one with grasps that stay
+//! above the table.
+use crate::cloud::PointCloud;
+use crate::constraints::GraspConstraints;
+use crate::detect::gripper::Gripper;
+use crate::detect::pipeline::{detect, DetectConfig, Preprocess};
+use crate::detect::pose::gripper_boxes;
+use crate::detect::views::prepare;
+use crate::geometry::{dot, sub, P3};
+use crate::mechanics::primitives::box_mesh;
+use crate::patch::PatchSpec;
+use crate::scorer::AnalyticScorer;
+use crate::sensing::single_view::single_view_cloud;
+use crate::sensing::SensorSetup;
+
+const CENTRE: P3 = [0.0, 0.0, 0.05];
+const HALF: P3 = [0.03, 0.02, 0.05];
+
+/// Distance from `p` to the surface of the box.
+fn to_box_surface(p: P3) -> f32 {
+    let d = sub(p, CENTRE);
+    let q: Vec<f32> = (0..3).map(|k| d[k].abs() - HALF[k]).collect();
+    let outside = q.iter().map(|v| v.max(0.0).powi(2)).sum::<f32>().sqrt();
+    let inside = q.iter().copied().fold(f32::MIN, f32::max).min(0.0);
+    outside + inside.abs()
+}
+
+/// The box seen from 30° up and 40° around, table included, noise-free.
+fn view() -> PointCloud {
+    let b = box_mesh(CENTRE, HALF);
+    let setup = SensorSetup {
+        noise: crate::sensing::NoiseModel {
+            sigma: 0.0,
+            sigma_quadratic: 0.0,
+            quantisation: None,
+            ..SensorSetup::default().noise
+        },
+        ..Default::default()
+    };
+    single_view_cloud(&b, &setup, 30.0, 40.0, 0).unwrap().0
+}
+
+fn preprocess() -> Preprocess {
+    Preprocess {
+        remove_plane: Some(0.005),
+        ..Default::default()
+    }
+}
+
+#[test]
+fn the_hidden_faces_of_a_box_are_hypothesised_on_the_box_with_outward_normals() {
+    let pre = preprocess();
+    let c = pre.geometry_keeping_plane(view());
+    let v = c.viewpoints[0];
+    let (done, sv) = prepare(c, v, false, &pre, true, 0).unwrap();
+    assert_eq!(sv.summary.clusters.len(), 1);
+    let cc = sv.summary.clusters[0].completion.as_ref().unwrap();
+    assert!(cc.completed, "{:?}", cc.why_not);
+    let observed = sv.hypothesised.iter().filter(|&&h| !h).count();
+    let hyp: Vec<usize> = (0..done.points.len())
+        .filter(|&i| sv.hypothesised[i])
+        .collect();
+    assert!(hyp.len() * 4 > observed, "{} of {observed}", hyp.len());
+    let normals = done.normals.as_ref().unwrap();
+    let on_box = hyp
+        .iter()
+        .filter(|&&i| to_box_surface(done.points[i]) < 0.004)
+        .count();
+    assert!(on_box * 10 >= hyp.len() * 9, "{on_box} of {}", hyp.len());
+    let outward = hyp
+        .iter()
+        .filter(|&&i| dot(normals[i], sub(done.points[i], CENTRE)) > 0.0)
+        .count();
+    assert!(outward * 20 >= hyp.len() * 19, "{outward} of {}", hyp.len());
+    // Hidden means hidden: the camera faces (+x, +y side at 40°) are not where they were put.
+    let v_dir = sub(v, CENTRE);
+    let facing_camera = hyp
+        .iter()
+        .filter(|&&i| dot(normals[i], v_dir) > 0.0)
+        .count();
+    assert!(facing_camera * 10 < hyp.len(), "{facing_camera}");
+}
+
+#[test]
+fn one_view_of_a_box_gives_grasps_on_the_completed_side_that_clear_the_table() {
+    let g = Gripper::load("piper").unwrap();
+    let spec = PatchSpec::default();
+    let scorer = AnalyticScorer::new(spec, GraspConstraints::default());
+    let mut cfg = DetectConfig {
+        preprocess: preprocess(),
+        ..Default::default()
+    };
+    let d = detect(view(), &spec, &g, &scorer, &cfg).unwrap();
+    assert_eq!(d.stats.views, "single");
+    assert!(!d.grasps.is_empty());
+    assert!(d.single_view.as_ref().unwrap().support_plane.is_some());
+    assert!(d
+        .grasps
+        .iter()
+        .any(|gr| gr.contacts_observed.contains(&false)));
+    for gr in &d.grasps {
+        assert_eq!(gr.cluster, Some(0));
+        assert!(gr.gripper_unobserved_fraction.is_some());
+        let axes = [0, 1, 2].map(|c| [gr.rotation[0][c], gr.rotation[1][c], gr.rotation[2][c]]);
+        for (lo, hi) in gripper_boxes(&g, gr.width) {
+            for k in 0..8 {
+                let l = [
+                    if k & 1 == 0 { lo[0] } else { hi[0] },
+                    if k & 2 == 0 { lo[1] } else { hi[1] },
+                    if k & 4 == 0 { lo[2] } else { hi[2] },
+                ];
+                let z = gr.position[2] + (0..3).map(|a| axes[a][2] * l[a]).sum::<f32>();
+                assert!(z >= -1e-4, "a gripper corner {z} below the table");
+            }
+        }
+    }
+    // The observed surface alone holds no antipodal pair: no grasp, or only ones whose contacts
+    // are both observed (never a hypothesised one).
+    cfg.completion = false;
+    let d = detect(view(), &spec, &g, &scorer, &cfg).unwrap();
+    assert!(d.grasps.iter().all(|gr| gr.contacts_observed == [true; 2]));
+    assert_eq!(d.stats.hypothesised_points, 0);
+}

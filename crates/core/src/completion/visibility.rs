@@ -1,0 +1,204 @@
+//! What one sensor saw, as free space: a range image rebuilt from the cloud around its single
+//! viewpoint. Along every pixel's ray the sensor measured the first surface, so the space between
+//! the camera and that surface is observed empty and the space behind it is hidden. A hypothesised
+//! point in observed empty space contradicts the measurement (Bohg et al., ICRA 2011, "Mind the
+//! gap"); one behind the observed surface is consistent with it.
+//!
+//! The image is a pinhole image about the ray through the cloud's centroid, with square pixels of
+//! an angle chosen from the cloud itself (1.5 × the median angular spacing of neighbouring points),
+//! so a surface facing the camera leaves no empty pixels and a pixel holds no more than a few
+//! points. Each pixel keeps the nearest range it received. It is rebuilt from the cloud (not taken
+//! from the depth image) so the same test works on organised and unorganised clouds, after crop,
+//! down-sampling and outlier removal, and in any frame.
+use crate::cloud::index::CloudIndex;
+use crate::geometry::{cross, dot, norm, normalize, sub, P3};
+
+/// Largest side of the image (pixels): bounds memory whatever the cloud's spread.
+const MAX_SIDE: usize = 2048;
+
+/// Where a point lies relative to what the sensor measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Space {
+    /// Between the camera and the surface measured along its ray: seen to be empty.
+    Empty,
+    /// Within the tolerance of the measured surface.
+    Surface,
+    /// Behind the measured surface: not seen.
+    Hidden,
+    /// Its ray has no measurement (outside the image, a hole, or behind the camera).
+    Unknown,
+}
+
+/// The cloud's nearest range per pixel, seen from `viewpoint`.
+#[derive(Clone, Debug)]
+pub struct RangeImage {
+    pub viewpoint: P3,
+    /// Camera axes (x, y, z = towards the cloud's centroid).
+    axes: [P3; 3],
+    /// Pixel angle (tangent units per pixel).
+    pixel: f32,
+    /// Tangent-plane coordinates of pixel (0, 0).
+    origin: (f32, f32),
+    width: usize,
+    height: usize,
+    range: Vec<f32>,
+}
+
+impl RangeImage {
+    /// The range image of `points` (finite, in front of `viewpoint`) seen from `viewpoint`.
+    /// `None` when no point lies in front of the viewpoint.
+    pub fn new(points: &[P3], viewpoint: P3) -> Option<Self> {
+        let finite: Vec<P3> = points
+            .iter()
+            .copied()
+            .filter(|p| p.iter().all(|v| v.is_finite()))
+            .collect();
+        if finite.is_empty() {
+            return None;
+        }
+        let centroid = crate::geometry::mean(finite.iter().copied());
+        let z = normalize(sub(centroid, viewpoint));
+        if !z.iter().all(|v| v.is_finite()) || norm(z) < 0.5 {
+            return None;
+        }
+        let x = normalize(cross(z, crate::geometry::any_perpendicular(z)));
+        let y = cross(z, x);
+        let axes = [x, y, z];
+        let tan = |p: P3| {
+            let d = sub(p, viewpoint);
+            let zc = dot(d, z);
+            (zc > 1e-6).then(|| (dot(d, x) / zc, dot(d, y) / zc))
+        };
+        let t: Vec<(f32, f32)> = finite.iter().filter_map(|&p| tan(p)).collect();
+        if t.is_empty() {
+            return None;
+        }
+        let pixel = angular_spacing(&finite, viewpoint) * 1.5;
+        let (mut lo, mut hi) = ((f32::MAX, f32::MAX), (f32::MIN, f32::MIN));
+        for &(a, b) in &t {
+            lo = (lo.0.min(a), lo.1.min(b));
+            hi = (hi.0.max(a), hi.1.max(b));
+        }
+        let span = (hi.0 - lo.0).max(hi.1 - lo.1);
+        let pixel = pixel.max(span / (MAX_SIDE - 2) as f32).max(1e-6);
+        let width = ((hi.0 - lo.0) / pixel) as usize + 1;
+        let height = ((hi.1 - lo.1) / pixel) as usize + 1;
+        let mut img = Self {
+            viewpoint,
+            axes,
+            pixel,
+            origin: lo,
+            width,
+            height,
+            range: vec![f32::INFINITY; width * height],
+        };
+        for &p in &finite {
+            if let Some((k, r)) = img.pixel_of(p) {
+                img.range[k] = img.range[k].min(r);
+            }
+        }
+        Some(img)
+    }
+
+    /// The pixel `p` falls in and its range from the viewpoint.
+    fn pixel_of(&self, p: P3) -> Option<(usize, f32)> {
+        let d = sub(p, self.viewpoint);
+        let zc = dot(d, self.axes[2]);
+        if zc <= 1e-6 {
+            return None;
+        }
+        let u = ((dot(d, self.axes[0]) / zc - self.origin.0) / self.pixel).floor();
+        let v = ((dot(d, self.axes[1]) / zc - self.origin.1) / self.pixel).floor();
+        if u < 0.0 || v < 0.0 || u >= self.width as f32 || v >= self.height as f32 {
+            return None;
+        }
+        Some((v as usize * self.width + u as usize, norm(d)))
+    }
+
+    /// Where `p` lies: within `tol` (m) of the measured range of its pixel is [`Space::Surface`].
+    pub fn classify(&self, p: P3, tol: f32) -> Space {
+        match self.pixel_of(p) {
+            None => Space::Unknown,
+            Some((k, r)) => {
+                let seen = self.range[k];
+                if !seen.is_finite() {
+                    Space::Unknown
+                } else if r < seen - tol {
+                    Space::Empty
+                } else if r > seen + tol {
+                    Space::Hidden
+                } else {
+                    Space::Surface
+                }
+            }
+        }
+    }
+
+    /// The angle a pixel spans (rad): its footprint at range `r` is about `r ·` this.
+    pub fn pixel_angle(&self) -> f32 {
+        self.pixel
+    }
+
+    /// Pixels with a measurement.
+    pub fn measured_pixels(&self) -> usize {
+        self.range.iter().filter(|r| r.is_finite()).count()
+    }
+}
+
+/// Median over up to 256 spread-out points of the distance to the nearest other point divided by
+/// its range: the angle between neighbouring measurements.
+fn angular_spacing(points: &[P3], viewpoint: P3) -> f32 {
+    let index = CloudIndex::new(points);
+    let step = (points.len() / 256).max(1);
+    let mut a: Vec<f32> = points
+        .iter()
+        .step_by(step)
+        .filter_map(|p| {
+            let nb = index.nearest_with_distances(p, 2);
+            let d = nb.get(1)?.1.sqrt();
+            let r = norm(sub(*p, viewpoint));
+            (r > 1e-6 && d > 0.0).then_some(d / r)
+        })
+        .collect();
+    if a.is_empty() {
+        return 1e-3;
+    }
+    a.sort_by(f32::total_cmp);
+    a[a.len() / 2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 10 cm square wall at z = 0.5 seen from the origin, 1 mm spacing.
+    fn wall() -> Vec<P3> {
+        let mut v = Vec::new();
+        for i in -50..=50 {
+            for j in -50..=50 {
+                v.push([i as f32 * 0.001, j as f32 * 0.001, 0.5]);
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn in_front_is_empty_behind_is_hidden_beside_is_unknown() {
+        let img = RangeImage::new(&wall(), [0.0; 3]).unwrap();
+        assert!(img.measured_pixels() > 1000);
+        assert_eq!(img.classify([0.01, 0.01, 0.45], 0.003), Space::Empty);
+        assert_eq!(img.classify([0.01, 0.01, 0.501], 0.003), Space::Surface);
+        assert_eq!(img.classify([0.01, 0.01, 0.55], 0.003), Space::Hidden);
+        // Outside the wall's cone of rays, and behind the camera.
+        assert_eq!(img.classify([0.3, 0.0, 0.5], 0.003), Space::Unknown);
+        assert_eq!(img.classify([0.0, 0.0, -0.5], 0.003), Space::Unknown);
+    }
+
+    #[test]
+    fn no_point_in_front_gives_no_image() {
+        assert!(RangeImage::new(&[[0.0, 0.0, -1.0]], [0.0; 3])
+            .is_some_and(|i| i.classify([0.0, 0.0, -0.5], 0.001) == Space::Empty));
+        assert!(RangeImage::new(&[], [0.0; 3]).is_none());
+        assert!(RangeImage::new(&[[f32::NAN, 0.0, 1.0]], [0.0; 3]).is_none());
+    }
+}

@@ -1,0 +1,184 @@
+//! What a single-view grasp must also respect besides the points at its final pose:
+//! * the **support plane** the table removal took out of the cloud stays solid: no corner of a
+//!   gripper box, at the pose or on the way in, may lie below it (so approaches from its far side
+//!   are refused too);
+//! * the **way in**: the gripper arrives along its approach axis from a pre-grasp pose
+//!   [`SWEEP_BACK`] · finger depth behind; the boxes swept on the way must hold no observed point
+//!   (a measured surface is certain; the hypothesised one is checked at the final pose);
+//! * the **risk**: the share of the gripper's volume at the pose that lies where the sensor could
+//!   not look (behind the observed surface, or on no measured ray), reported per grasp.
+use super::gripper::Gripper;
+use super::pose::{gripper_boxes, GraspPose, MAX_POINTS_IN_GRIPPER};
+use crate::cloud::index::CloudIndex;
+use crate::completion::{RangeImage, Space};
+use crate::geometry::{add, dot, norm, scale, sub, P3};
+
+/// Pre-grasp stand-off along the approach, in finger depths: the fingers come in from a finger
+/// length behind the grasp, the usual pre-grasp of a parallel jaw.
+pub const SWEEP_BACK: f32 = 1.0;
+/// Samples per box edge of the risk estimate (4³ per box).
+const RISK_GRID: usize = 4;
+
+fn axes(p: &GraspPose) -> [P3; 3] {
+    let r = p.rotation;
+    [0, 1, 2].map(|c| [r[0][c], r[1][c], r[2][c]])
+}
+
+fn to_world(p: &GraspPose, l: P3) -> P3 {
+    let a = axes(p);
+    add(
+        p.position,
+        add(add(scale(a[0], l[0]), scale(a[1], l[1])), scale(a[2], l[2])),
+    )
+}
+
+/// The gripper's boxes at `p`, each stretched back along the approach by `back` (m).
+fn swept_boxes(p: &GraspPose, g: &Gripper, back: f32) -> [(P3, P3); 3] {
+    gripper_boxes(g, p.width).map(|(mut lo, hi)| {
+        lo[0] -= back;
+        (lo, hi)
+    })
+}
+
+fn corners((lo, hi): &(P3, P3)) -> impl Iterator<Item = P3> + '_ {
+    (0..8).map(move |k| {
+        [
+            if k & 1 == 0 { lo[0] } else { hi[0] },
+            if k & 2 == 0 { lo[1] } else { hi[1] },
+            if k & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    })
+}
+
+/// The obstacles of one single view.
+pub struct Obstacles<'a> {
+    pub points: &'a [P3],
+    pub index: &'a CloudIndex,
+    /// Per point: hypothesised (not measured).
+    pub hypothesised: &'a [bool],
+    /// `[a, b, c, d]`, unit normal toward the camera side.
+    pub support: Option<[f32; 4]>,
+}
+
+impl Obstacles<'_> {
+    /// Whether the pose (and its way in) clears the support plane and every observed point.
+    pub fn accept(&self, p: &GraspPose, g: &Gripper) -> bool {
+        let back = SWEEP_BACK * g.finger_depth_m;
+        let boxes = swept_boxes(p, g, back);
+        if let Some(s) = self.support {
+            let n = [s[0], s[1], s[2]];
+            let below = boxes
+                .iter()
+                .flat_map(corners)
+                .any(|l| dot(n, to_world(p, l)) + s[3] < 0.0);
+            if below {
+                return false;
+            }
+        }
+        let reach = boxes
+            .iter()
+            .flat_map(corners)
+            .map(norm)
+            .fold(0.0f32, f32::max);
+        let a = axes(p);
+        let hits = self
+            .index
+            .within(&p.position, reach)
+            .into_iter()
+            .filter(|&i| !self.hypothesised[i])
+            .filter(|&i| {
+                let d = sub(self.points[i], p.position);
+                let l = [dot(d, a[0]), dot(d, a[1]), dot(d, a[2])];
+                boxes
+                    .iter()
+                    .any(|(lo, hi)| (0..3).all(|k| l[k] >= lo[k] && l[k] <= hi[k]))
+            })
+            .take(MAX_POINTS_IN_GRIPPER + 1)
+            .count();
+        hits <= MAX_POINTS_IN_GRIPPER
+    }
+}
+
+/// Share of the gripper's volume at `p` (a 4 × 4 × 4 grid per box) that the sensor did not see:
+/// behind the observed surface or on no measured ray.
+pub fn unobserved_fraction(p: &GraspPose, g: &Gripper, image: &RangeImage, tol: f32) -> f32 {
+    let mut unseen = 0usize;
+    let mut total = 0usize;
+    for (lo, hi) in gripper_boxes(g, p.width) {
+        for i in 0..RISK_GRID {
+            for j in 0..RISK_GRID {
+                for k in 0..RISK_GRID {
+                    let f = |t: usize| (t as f32 + 0.5) / RISK_GRID as f32;
+                    let l = [
+                        lo[0] + (hi[0] - lo[0]) * f(i),
+                        lo[1] + (hi[1] - lo[1]) * f(j),
+                        lo[2] + (hi[2] - lo[2]) * f(k),
+                    ];
+                    total += 1;
+                    if matches!(
+                        image.classify(to_world(p, l), tol),
+                        Space::Hidden | Space::Unknown
+                    ) {
+                        unseen += 1;
+                    }
+                }
+            }
+        }
+    }
+    unseen as f32 / total.max(1) as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A top-down grasp (approach −z) at height `z` above a table z = 0 seen from above.
+    fn pose(z: f32) -> GraspPose {
+        GraspPose {
+            position: [0.0, 0.0, z],
+            // Columns: approach (0, 0, −1), closing (1, 0, 0), binormal (0, 1, 0)… x × y.
+            rotation: [[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]],
+            quaternion: [0.0, 0.0, 0.0, 1.0],
+            width: 0.04,
+            approach: [0.0, 0.0, -1.0],
+        }
+    }
+
+    #[test]
+    fn the_table_stays_solid_and_observed_points_block_the_way_in() {
+        let g = Gripper::load("piper").unwrap();
+        let table = Some([0.0, 0.0, 1.0, 0.0]);
+        let none: Vec<P3> = vec![[1.0, 1.0, 1.0]];
+        let idx = CloudIndex::new(&none);
+        let obs = Obstacles {
+            points: &none,
+            index: &idx,
+            hypothesised: &[false],
+            support: table,
+        };
+        // Fingertips reach 10 mm past the centre: at 30 mm they clear the table, at 5 mm not.
+        assert!(obs.accept(&pose(0.03), &g));
+        assert!(!obs.accept(&pose(0.005), &g));
+        // From under the table (approach +z): refused whatever the height.
+        let mut up = pose(-0.03);
+        up.rotation = [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]];
+        assert!(!obs.accept(&up, &g));
+        // Observed points 50 mm behind the fingers' back (the palm spans 30 mm behind them): clear
+        // of the gripper at the pose, in its way in; the same points hypothesised do not block
+        // (they are checked at the pose only).
+        let back = 0.03 + g.finger_depth_m - 0.01;
+        let lid: Vec<P3> = (0..5)
+            .map(|k| [0.024 + k as f32 * 0.001, 0.0, back + 0.05])
+            .collect();
+        let idx = CloudIndex::new(&lid);
+        let mut o = Obstacles {
+            points: &lid,
+            index: &idx,
+            hypothesised: &[false; 5],
+            support: table,
+        };
+        assert!(!o.accept(&pose(0.03), &g));
+        o.hypothesised = &[true; 5];
+        assert!(o.accept(&pose(0.03), &g));
+    }
+}

@@ -1,0 +1,266 @@
+//! One view or several: which path `detect` takes, and the preparation of a single view.
+//!
+//! With several viewpoints (fused opposing views, the thesis' setting) or none (meshes, full
+//! scans), both contacts of a grasp are observed and `detect` runs as it always did. With exactly
+//! one viewpoint (a depth image, an organised cloud) the far side of every object is unobserved,
+//! so no observed pair is antipodal. The single-view path then
+//! 1. rebuilds the sensor's range image from the cloud before the table is removed (the table and
+//!    background are observed free space too, [`RangeImage`]);
+//! 2. removes the table (`--remove-plane-mm`), keeping its plane as an obstacle;
+//! 3. splits the rest into objects by Euclidean clustering ([`euclidean_clusters`]);
+//! 4. estimates outward normals toward the camera, and completes each object's hidden side by the
+//!    mirror symmetry the view supports best ([`complete_cluster`]), the hypothesised points
+//!    carrying the mirrored outward normals and a flag.
+//!
+//! The rest of the pipeline then runs on the completed cloud, as on a two-sided one; pairs stay
+//! within one object, and each grasp says which of its contacts were observed.
+use super::pipeline::Preprocess;
+use crate::cloud::preprocess::{estimate_normals, remove_plane_ransac};
+use crate::cloud::segmentation::{euclidean_clusters, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS};
+use crate::cloud::PointCloud;
+use crate::completion::{complete_cluster, ClusterCompletion, RangeImage, Scene};
+use crate::geometry::{norm, sub, P3};
+use crate::{CoreError, Result};
+use serde::Serialize;
+
+/// Which path `detect` takes (`--views`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Views {
+    /// Single when the input has exactly one viewpoint, else multi.
+    #[default]
+    Auto,
+    /// The single-view path; a cloud without a viewpoint is taken as seen from its frame's origin
+    /// (the camera frame convention of depth clouds).
+    Single,
+    /// The two-sided path whatever the viewpoints: no completion.
+    Multi,
+}
+
+/// The path resolved for one input.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mode {
+    Multi,
+    Single {
+        viewpoint: P3,
+        /// The input had no viewpoint; the origin was assumed.
+        assumed: bool,
+    },
+}
+
+impl Views {
+    pub fn resolve(self, cloud: &PointCloud) -> Result<Mode> {
+        let v = &cloud.viewpoints;
+        Ok(match (self, v.len()) {
+            (Views::Multi, _) => Mode::Multi,
+            (Views::Auto, 1) | (Views::Single, 1) => Mode::Single {
+                viewpoint: v[0],
+                assumed: false,
+            },
+            (Views::Auto, _) => Mode::Multi,
+            (Views::Single, 0) => Mode::Single {
+                viewpoint: [0.0; 3],
+                assumed: true,
+            },
+            (Views::Single, n) => {
+                return Err(CoreError::Config(format!(
+                    "--views single needs one viewpoint; the input has {n} (fused views are two-sided: use --views multi or auto)"
+                )))
+            }
+        })
+    }
+}
+
+/// Range tolerance of the visibility test (m): the 3 mm clearance of the collision model (≈ 2σ of
+/// depth noise at 0.5 m plus half a voxel diagonal) plus two pixel footprints at the object's
+/// range (a slanted surface's range varies across a pixel).
+pub fn visibility_tolerance(image: &RangeImage, range: f32) -> f32 {
+    super::pose::CLEARANCE + 2.0 * image.pixel_angle() * range
+}
+
+/// One object of the view.
+#[derive(Clone, Debug, Serialize)]
+pub struct ClusterSummary {
+    pub id: usize,
+    pub observed_points: usize,
+    pub completion: Option<ClusterCompletion>,
+}
+
+/// What the single-view path did (written into the JSON).
+#[derive(Clone, Debug, Serialize)]
+pub struct SingleViewSummary {
+    pub hypothesis: &'static str,
+    pub viewpoint: P3,
+    pub viewpoint_assumed: bool,
+    /// The removed support plane `[a, b, c, d]` (normal toward the camera), an obstacle.
+    pub support_plane: Option<[f32; 4]>,
+    pub visibility_tolerance_m: f32,
+    pub clusters: Vec<ClusterSummary>,
+}
+
+/// The single view, prepared: what the rest of the pipeline needs besides the cloud.
+pub struct SingleView {
+    pub image: RangeImage,
+    pub tol: f32,
+    /// Per point of the prepared cloud: hypothesised (not measured).
+    pub hypothesised: Vec<bool>,
+    /// Per point of the prepared cloud: its cluster.
+    pub cluster: Vec<u32>,
+    pub summary: SingleViewSummary,
+}
+
+pub const HYPOTHESIS: &str = "mirror symmetry: each object's observed surface mirrored across the plane (perpendicular or parallel to the table when one is found, else within 60° of the view ray) that puts the most mirrored points behind the observed surface and the fewest in observed free space, outside the object's outline or under the table; hypothesised points carry the mirrored outward normals";
+
+/// Steps 1–4 of the module doc on `c` (cropped, down-sampled, outliers removed; table not yet
+/// removed). Returns the prepared cloud (observed points of every cluster, then the
+/// hypothesised ones; normals everywhere; the one viewpoint) and what was done.
+pub fn prepare(
+    c: PointCloud,
+    viewpoint: P3,
+    assumed: bool,
+    pre: &Preprocess,
+    complete: bool,
+    seed: u64,
+) -> Result<(PointCloud, SingleView)> {
+    let image = RangeImage::new(&c.points, viewpoint).ok_or_else(|| {
+        CoreError::Input("0 grasps: no point of the view lies in front of its viewpoint".into())
+    })?;
+    let (c, support) = match pre.remove_plane {
+        Some(d) => remove_plane_ransac(&c, d, 500, seed),
+        None => (c, None),
+    };
+    let clusters = euclidean_clusters(&c.points, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS);
+    if clusters.is_empty() {
+        return Err(CoreError::Input(format!(
+            "0 grasps: {} points are left{}, and no object of {MIN_CLUSTER_POINTS} points or more (points closer than {:.0} mm joined) is among them",
+            c.points.len(),
+            if support.is_some() { " after the table was removed" } else { "" },
+            CLUSTER_TOLERANCE * 1e3
+        )));
+    }
+    let had_normals = c.normals.is_some();
+    let mut obs = PointCloud {
+        points: Vec::new(),
+        normals: had_normals.then(Vec::new),
+        viewpoints: vec![viewpoint],
+    };
+    let mut cluster = Vec::new();
+    for (k, members) in clusters.iter().enumerate() {
+        for &i in members {
+            obs.points.push(c.points[i]);
+            if let (Some(o), Some(n)) = (obs.normals.as_mut(), c.normals.as_ref()) {
+                o.push(n[i]);
+            }
+            cluster.push(k as u32);
+        }
+    }
+    if !had_normals {
+        estimate_normals(&mut obs, pre.normal_k);
+    }
+    let mid_range = {
+        let mut r: Vec<f32> = obs
+            .points
+            .iter()
+            .step_by((obs.points.len() / 512).max(1))
+            .map(|p| norm(sub(*p, viewpoint)))
+            .collect();
+        r.sort_by(f32::total_cmp);
+        r[r.len() / 2]
+    };
+    let tol = visibility_tolerance(&image, mid_range);
+    let scene = Scene {
+        image: &image,
+        support,
+        tol,
+    };
+    let dedupe = pre.voxel.unwrap_or(0.001).max(0.001) * 1.5;
+    let observed = obs.points.len();
+    let mut hypothesised = vec![false; observed];
+    let mut summaries = Vec::new();
+    let mut start = 0;
+    let normals = obs.normals.clone().unwrap_or_default();
+    let (mut extra_p, mut extra_n, mut extra_c): (Vec<P3>, Vec<P3>, Vec<u32>) =
+        (Vec::new(), Vec::new(), Vec::new());
+    for (k, members) in clusters.iter().enumerate() {
+        let range = start..start + members.len();
+        start += members.len();
+        let completion = complete.then(|| {
+            complete_cluster(
+                &obs.points[range.clone()],
+                &normals[range.clone()],
+                &scene,
+                dedupe,
+            )
+        });
+        if let Some(cc) = &completion {
+            extra_p.extend(&cc.points);
+            extra_n.extend(&cc.normals);
+            extra_c.extend(std::iter::repeat_n(k as u32, cc.points.len()));
+        }
+        summaries.push(ClusterSummary {
+            id: k,
+            observed_points: members.len(),
+            completion,
+        });
+    }
+    hypothesised.extend(std::iter::repeat_n(true, extra_p.len()));
+    cluster.extend(extra_c);
+    obs.points.extend(extra_p);
+    let mut all_normals = normals;
+    all_normals.extend(extra_n);
+    obs.normals = Some(all_normals);
+    let summary = SingleViewSummary {
+        hypothesis: if complete {
+            HYPOTHESIS
+        } else {
+            "none: observed surface only"
+        },
+        viewpoint,
+        viewpoint_assumed: assumed,
+        support_plane: support,
+        visibility_tolerance_m: tol,
+        clusters: summaries,
+    };
+    Ok((
+        obs,
+        SingleView {
+            image,
+            tol,
+            hypothesised,
+            cluster,
+            summary,
+        },
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cloud(viewpoints: Vec<P3>) -> PointCloud {
+        PointCloud {
+            points: vec![[0.0, 0.0, 1.0]],
+            normals: None,
+            viewpoints,
+        }
+    }
+
+    #[test]
+    fn views_resolve() {
+        let one = cloud(vec![[0.0; 3]]);
+        let two = cloud(vec![[0.0; 3], [1.0; 3]]);
+        let none = cloud(vec![]);
+        assert!(matches!(
+            Views::Auto.resolve(&one).unwrap(),
+            Mode::Single { assumed: false, .. }
+        ));
+        assert_eq!(Views::Auto.resolve(&two).unwrap(), Mode::Multi);
+        assert_eq!(Views::Auto.resolve(&none).unwrap(), Mode::Multi);
+        assert_eq!(Views::Multi.resolve(&one).unwrap(), Mode::Multi);
+        assert!(matches!(
+            Views::Single.resolve(&none).unwrap(),
+            Mode::Single { assumed: true, .. }
+        ));
+        let e = Views::Single.resolve(&two).unwrap_err().to_string();
+        assert!(e.contains("needs one viewpoint; the input has 2"), "{e}");
+    }
+}
