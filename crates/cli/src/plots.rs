@@ -214,6 +214,20 @@ pub fn cloud_picture(
     view: [f32; 3],
     up: [f32; 3],
 ) -> Result<()> {
+    cloud_picture_tinted(path, title, points, &[], marks, view, up)
+}
+
+/// [`cloud_picture`], with the points flagged in `tinted` shaded blue instead of grey (drawn in
+/// the same far-to-near order, so the nearer surface covers the farther one).
+pub fn cloud_picture_tinted(
+    path: &Path,
+    title: &str,
+    points: &[[f32; 3]],
+    tinted: &[bool],
+    marks: &[([f32; 3], RGBColor)],
+    view: [f32; 3],
+    up: [f32; 3],
+) -> Result<()> {
     use rcvgrasp_core::geometry::{cross, dot, normalize};
     font();
     let v = normalize(view);
@@ -258,10 +272,14 @@ pub fn cloud_picture(
         let (x, y, z) = proj[i];
         let t = ((z - z0) / (z1 - z0).max(1e-6)).clamp(0.0, 1.0);
         let g = (90.0 + 130.0 * t) as u8;
-        root.draw_pixel(px(x, y), &RGBColor(g, g, g)).map_err(err)?;
+        let colour = if tinted.get(i).copied().unwrap_or(false) {
+            RGBColor(g / 3, g / 2, 255)
+        } else {
+            RGBColor(g, g, g)
+        };
+        root.draw_pixel(px(x, y), &colour).map_err(err)?;
         let p = px(x, y);
-        root.draw_pixel((p.0 + 1, p.1), &RGBColor(g, g, g))
-            .map_err(err)?;
+        root.draw_pixel((p.0 + 1, p.1), &colour).map_err(err)?;
     }
     for (k, (_, c)) in marks.iter().enumerate() {
         let (x, y, _) = proj[points.len() + k];

@@ -18,6 +18,27 @@ pub enum PatchModeArg {
     /// The thesis: the 1 024 nearest points.
     Nearest,
 }
+/// One view or several.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ViewsArg {
+    /// Single when the input has exactly one viewpoint (a depth image, an organised cloud).
+    Auto,
+    /// One camera: hypothesise each object's hidden side (a cloud without a viewpoint is taken as
+    /// seen from its frame's origin).
+    Single,
+    /// Two-sided (fused views, meshes): no completion.
+    Multi,
+}
+
+impl From<ViewsArg> for Views {
+    fn from(v: ViewsArg) -> Self {
+        match v {
+            ViewsArg::Auto => Views::Auto,
+            ViewsArg::Single => Views::Single,
+            ViewsArg::Multi => Views::Multi,
+        }
+    }
+}
 use anyhow::{bail, Context};
 use rcvgrasp_core::cloud::inputs::InputSet;
 use rcvgrasp_core::cloud::PointCloud;
@@ -27,6 +48,7 @@ use rcvgrasp_core::detect::gripper::Gripper;
 use rcvgrasp_core::detect::output::{graspgroup_npy, markers_ply, write_all, GraspReport};
 use rcvgrasp_core::detect::pipeline::{detect, DetectConfig, Detection, Preprocess};
 use rcvgrasp_core::detect::sampling::Sampling;
+use rcvgrasp_core::detect::views::Views;
 use rcvgrasp_core::{GraspConstraints, PatchSpec};
 use std::path::{Path, PathBuf};
 
@@ -91,9 +113,16 @@ pub struct Args {
     /// Workspace crop box in metres: x0,y0,z0,x1,y1,z1.
     #[arg(long, value_delimiter = ',', num_args = 6)]
     pub crop: Option<Vec<f32>>,
-    /// Remove the dominant plane (a table) with this inlier distance in mm.
+    /// Remove the dominant plane (a table) with this inlier distance in mm. On a single view the
+    /// plane stays an obstacle: no gripper part may cross it.
     #[arg(long)]
     pub remove_plane_mm: Option<f32>,
+    /// One view (hidden sides hypothesised by mirror symmetry, marked in the output) or several.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub views: ViewsArg,
+    /// On a single view, use the observed surface only (no hypothesised hidden side).
+    #[arg(long)]
+    pub no_completion: bool,
     /// JSON output (schema in the README).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -172,20 +201,44 @@ pub fn config(a: &Args) -> anyhow::Result<DetectConfig> {
         top_k: a.top,
         pairing: a.pairing.into(),
         all_pairs: a.all_pairs,
+        views: a.views.into(),
+        completion: !a.no_completion,
         ..Default::default()
     })
 }
 
 fn print_table(d: &Detection) {
+    let single = d.single_view.is_some();
     println!(
-        "{:>3}  {:>6}  {:>8}  {:>26}  {:>22}",
-        "#", "score", "width mm", "position (m)", "approach"
+        "{:>3}  {:>6}  {:>8}  {:>26}  {:>22}{}",
+        "#",
+        "score",
+        "width mm",
+        "position (m)",
+        "approach",
+        if single {
+            "  contacts  obj  unseen"
+        } else {
+            ""
+        }
     );
     for (k, g) in d.grasps.iter().enumerate() {
         let p = g.position;
         let x = g.approach;
+        let extra = if single {
+            let o = |b: bool| if b { 'o' } else { 'h' };
+            format!(
+                "  {}{}        {:>3}  {:>5.0} %",
+                o(g.contacts_observed[0]),
+                o(g.contacts_observed[1]),
+                g.cluster.unwrap_or(0),
+                100.0 * g.gripper_unobserved_fraction.unwrap_or(0.0)
+            )
+        } else {
+            String::new()
+        };
         println!(
-            "{:>3}  {:>6.3}  {:>8.1}  ({:>7.4}, {:>7.4}, {:>7.4})  ({:>5.2}, {:>5.2}, {:>5.2})",
+            "{:>3}  {:>6.3}  {:>8.1}  ({:>7.4}, {:>7.4}, {:>7.4})  ({:>5.2}, {:>5.2}, {:>5.2}){extra}",
             k + 1,
             g.score,
             g.width * 1e3,
@@ -197,6 +250,32 @@ fn print_table(d: &Detection) {
             x[2]
         );
     }
+    if let Some(sv) = &d.single_view {
+        println!(
+            "single view from ({:.3}, {:.3}, {:.3}){}; table {}; contacts: o observed, h hypothesised; unseen = share of the gripper where the sensor did not look",
+            sv.viewpoint[0],
+            sv.viewpoint[1],
+            sv.viewpoint[2],
+            if sv.viewpoint_assumed { " (assumed: the input has no viewpoint)" } else { "" },
+            if sv.support_plane.is_some() { "removed, kept as an obstacle" } else { "none removed" }
+        );
+        for c in &sv.clusters {
+            let what = match &c.completion {
+                None => "not completed (--no-completion)".to_string(),
+                Some(cc) if cc.completed => format!(
+                    "{} hypothesised points (mirror plane: {:.0} % of mirrored points hidden, {:.0} % contradicting the view)",
+                    cc.hypothesised_points,
+                    cc.plane.map_or(0.0, |p| 100.0 * p.hidden),
+                    cc.plane.map_or(0.0, |p| 100.0 * p.violation)
+                ),
+                Some(cc) => format!("not completed: {}", cc.why_not.as_deref().unwrap_or("")),
+            };
+            println!(
+                "  object {}: {} observed points, {what}",
+                c.id, c.observed_points
+            );
+        }
+    }
     let s = &d.stats;
     println!(
         "{} points → {} used; {} contacts, {} patches ({} closing-line partners); {} of {} ordered pairs scored, {} graspable, {} after NMS, {} of {} tried collision-free",
@@ -205,26 +284,69 @@ fn print_table(d: &Detection) {
 }
 
 /// The cloud seen from its first viewpoint (or down the mean approach direction), grippers on top.
+/// A single view is drawn from the side instead (across the sensor's ray, table down), with the
+/// hypothesised surface in blue, so both the observed and the hypothesised side show.
 pub fn picture(d: &Detection, gripper: &Gripper, path: &Path) -> anyhow::Result<()> {
-    use rcvgrasp_core::geometry::{mean, normalize, sub};
+    use plotters::style::RGBColor;
+    use rcvgrasp_core::geometry::{cross, dot, mean, norm, normalize, sub};
     let marks = rcvgrasp_core::detect::output::marker_points_coloured(&d.grasps, gripper);
     let centre = mean(d.cloud.points.iter().copied());
-    let view = match d.cloud.viewpoints.first() {
+    let mut view = match d.cloud.viewpoints.first() {
         Some(v) => normalize(sub(centre, *v)),
         None if !d.grasps.is_empty() => normalize(mean(d.grasps.iter().map(|g| g.approach))),
         None => [0.0, 0.0, 1.0],
     };
-    let up = if view[1].abs() > 0.9 {
+    let mut up = if view[1].abs() > 0.9 {
         [0.0, 0.0, -1.0]
     } else {
         [0.0, -1.0, 0.0]
     };
-    let marks: Vec<_> = marks
+    if let Some(sv) = &d.single_view {
+        // Up: the table's normal, else the image's up (−y of a camera frame).
+        up = sv
+            .support_plane
+            .map_or([0.0, -1.0, 0.0], |s| [s[0], s[1], s[2]]);
+        let side = cross(up, view);
+        if norm(side) > 1e-3 {
+            // Turned 90° about `up` from the sensor's ray: observed and hypothesised side by side.
+            let s = normalize(side);
+            let a = 90f32.to_radians();
+            view = normalize(sub(
+                [view[0] * a.cos(), view[1] * a.cos(), view[2] * a.cos()],
+                [s[0] * a.sin(), s[1] * a.sin(), s[2] * a.sin()],
+            ));
+            let u = sub(
+                up,
+                [
+                    view[0] * dot(up, view),
+                    view[1] * dot(up, view),
+                    view[2] * dot(up, view),
+                ],
+            );
+            up = normalize(u);
+        }
+    }
+    let all: Vec<_> = marks
         .into_iter()
-        .map(|(p, c)| (p, plotters::style::RGBColor(c[0], c[1], c[2])))
+        .map(|(p, c)| (p, RGBColor(c[0], c[1], c[2])))
         .collect();
-    let title = format!("{} grasps (red 0.5 → green 1.0)", d.grasps.len());
-    crate::plots::cloud_picture(path, &title, &d.cloud.points, &marks, view, up)
+    let title = if d.single_view.is_some() {
+        format!(
+            "{} grasps (red 0.5 → green 1.0); grey observed, blue hypothesised",
+            d.grasps.len()
+        )
+    } else {
+        format!("{} grasps (red 0.5 → green 1.0)", d.grasps.len())
+    };
+    crate::plots::cloud_picture_tinted(
+        path,
+        &title,
+        &d.cloud.points,
+        &d.hypothesised,
+        &all,
+        view,
+        up,
+    )
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -264,7 +386,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         &gripper,
         &d.grasps,
         &d.stats,
-    );
+    )
+    .with_single_view(d.single_view.as_ref());
     let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
     if let Some(p) = &a.out {
         files.push((p, serde_json::to_vec_pretty(&report)?));

@@ -17,13 +17,14 @@
 //! behind the observed surface) at least [`MIN_HIDDEN`] of the mirrored points — a plane that
 //! only maps the visible surface onto itself explains the view but hypothesises nothing. Of the
 //! acceptable planes, those within [`VIOLATION_SLACK`] of the fewest violations are equally
-//! supported by the view, and of those the one that moves the surface least is kept: the
-//! tightest object consistent with the observation (a plane farther behind also explains the
-//! view but invents volume the view does not demand). The visibility test cannot see a mirrored
-//! point closer than its range tolerance to the measured surface, so the tightest plane it admits
-//! lies up to half the tolerance in front of the tightest consistent one: the kept plane is moved
-//! back (away from the observed points) by half the tolerance. A cluster without an acceptable
-//! plane is left uncompleted, and the caller says so.
+//! consistent with the view, and of those the one whose mirror image lands most on the
+//! *observed* surface is kept: the view itself confirms the symmetry there (a box's side face
+//! mapped onto itself, a cylinder's outline onto itself). Planes farther behind also explain the
+//! view but are confirmed nowhere (they invent depth), and planes cutting the surface at an edge
+//! (a wedge-shaped completion) map little onto it. The confirmation window is symmetric about the
+//! measured surface, so it does not bias the plane forward or back. Ties go to the plane that
+//! moves the surface least. A cluster without an acceptable plane is left uncompleted, and the
+//! caller says so.
 //!
 //! Normals: a reflection maps the outward normal `n` of an observed point to `n − 2(n·m)m`, the
 //! outward normal of the mirrored surface (a reflection keeps inside inside), so hypothesised
@@ -80,6 +81,10 @@ pub struct PlaneScore {
 }
 
 impl PlaneScore {
+    /// Share of mirrored points on the observed surface.
+    pub fn confirmed(&self) -> f32 {
+        (1.0 - self.hidden - self.violation).max(0.0)
+    }
     pub fn acceptable(&self) -> bool {
         self.violation <= MAX_VIOLATION && self.hidden >= MIN_HIDDEN
     }
@@ -134,8 +139,28 @@ fn score_plane(points: &[P3], plane: MirrorPlane, scene: &Scene) -> PlaneScore {
 }
 
 /// Candidate plane normals: perpendicular to the table every 10° plus the table normal itself;
-/// without a table, the view ray and rings at 15°–60° around it.
-fn directions(view: P3, support: Option<[f32; 4]>) -> Vec<P3> {
+/// without a table, the view ray and rings at 15°–60° around it. Both add the principal axes of
+/// the observed surface (projected into the table plane when there is one): a box face's normal
+/// and a long object's axis are among them exactly, where a 10°–15° grid would miss them.
+fn directions(view: P3, support: Option<[f32; 4]>, probe: &[P3]) -> Vec<P3> {
+    let mut v = grid_directions(view, support);
+    let axes = crate::geometry::pca(probe).1;
+    for a in axes {
+        let a = match support {
+            Some(s) => {
+                let up = normalize([s[0], s[1], s[2]]);
+                sub(a, scale(up, dot(a, up)))
+            }
+            None => a,
+        };
+        if crate::geometry::norm(a) > 1e-3 {
+            v.push(normalize(a));
+        }
+    }
+    v
+}
+
+fn grid_directions(view: P3, support: Option<[f32; 4]>) -> Vec<P3> {
     let step = AZIMUTH_STEP_DEG.to_radians();
     match support {
         Some(s) => {
@@ -179,7 +204,7 @@ pub fn candidate_planes(points: &[P3], scene: &Scene) -> Vec<PlaneScore> {
     let probe: Vec<P3> = points.iter().step_by(step).copied().collect();
     let centroid = crate::geometry::mean(probe.iter().copied());
     let view = normalize(sub(centroid, scene.image.viewpoint));
-    directions(view, scene.support)
+    directions(view, scene.support, &probe)
         .into_iter()
         .flat_map(|m| {
             let (lo, hi) = probe.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
@@ -200,28 +225,9 @@ pub fn candidate_planes(points: &[P3], scene: &Scene) -> Vec<PlaneScore> {
         .collect()
 }
 
-/// [`choose_plane`], then the acceptable plane moved back by half the tolerance (module doc) and
-/// re-scored.
+/// [`choose_plane`] over [`candidate_planes`].
 pub fn select_plane(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
-    let scored = candidate_planes(points, scene);
-    let pick = choose_plane(&scored)?;
-    if !pick.acceptable() {
-        return Some(pick);
-    }
-    let p = pick.plane;
-    let side: f32 = points
-        .iter()
-        .map(|q| dot(p.normal, *q) - p.offset)
-        .sum::<f32>()
-        .signum();
-    let back = MirrorPlane {
-        normal: p.normal,
-        offset: p.offset - side * scene.tol / 2.0,
-    };
-    let step = (points.len() / SCORE_POINTS).max(1);
-    let probe: Vec<P3> = points.iter().step_by(step).copied().collect();
-    let moved = score_plane(&probe, back, scene);
-    Some(if moved.acceptable() { moved } else { pick })
+    choose_plane(&candidate_planes(points, scene))
 }
 
 /// The plane the module doc selects, or, when none is acceptable, the one with the fewest
@@ -235,7 +241,11 @@ pub fn choose_plane(scored: &[PlaneScore]) -> Option<PlaneScore> {
     let pick = scored
         .iter()
         .filter(|s| s.acceptable() && s.violation <= fewest + VIOLATION_SLACK)
-        .min_by(|a, b| a.displacement.total_cmp(&b.displacement));
+        .max_by(|a, b| {
+            a.confirmed()
+                .total_cmp(&b.confirmed())
+                .then(b.displacement.total_cmp(&a.displacement))
+        });
     pick.or_else(|| {
         scored
             .iter()

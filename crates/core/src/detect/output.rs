@@ -4,6 +4,7 @@
 use super::gripper::Gripper;
 use super::pipeline::{DetectStats, Grasp};
 use super::pose::{gripper_boxes, TIP_BEYOND_CONTACTS};
+use super::views::SingleViewSummary;
 use crate::cloud::io::{encode_npy_f32, encode_ply_ascii};
 use crate::cloud::PointCloud;
 use crate::geometry::{add, scale, P3};
@@ -30,6 +31,9 @@ pub struct GraspReport<'a> {
     pub gripper: &'a Gripper,
     pub grasps: &'a [Grasp],
     pub stats: &'a DetectStats,
+    /// Single views: the hypothesis, the table kept as an obstacle, each object's completion.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub single_view: Option<&'a SingleViewSummary>,
 }
 
 impl<'a> GraspReport<'a> {
@@ -53,7 +57,14 @@ impl<'a> GraspReport<'a> {
             gripper,
             grasps,
             stats,
+            single_view: None,
         }
+    }
+
+    /// The report with the single-view summary (none on the two-sided path).
+    pub fn with_single_view(mut self, s: Option<&'a SingleViewSummary>) -> Self {
+        self.single_view = s;
+        self
     }
 }
 
