@@ -69,6 +69,11 @@ pub struct Args {
     /// surfaces across its closing line) or all-samples (pairs among the sampled contacts, the thesis).
     #[arg(long, value_enum, default_value = "both")]
     pub pairing: PairingArg,
+    /// Instead: single views (one camera at 0°, 30°, 60° elevation × 4 azimuths, object on a
+    /// table), the model with completion and the antipodal sampler observed-only and completed;
+    /// writes single_view.md and single_view.json.
+    #[arg(long)]
+    pub single_view: bool,
 }
 
 /// Mesh files under `dir`, recursively, sorted by path.
@@ -436,6 +441,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let sensor = SensorSetup::default();
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    if a.single_view {
+        return super::eval_single_view::run(
+            &meshes,
+            &a.meshes,
+            &model,
+            &spec,
+            &gripper,
+            cfg.detect.clone(),
+            a.quick,
+            &a.out,
+        );
+    }
 
     // The thesis reproduction runs beside any other model, so the report shows what changed.
     let thesis = match (&a.model.weights, a.model.model) {

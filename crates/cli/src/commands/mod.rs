@@ -2,6 +2,7 @@ pub mod bounds;
 pub mod detect;
 pub mod eval;
 pub mod eval_objects;
+pub mod eval_single_view;
 pub mod plot_training;
 pub mod render;
 pub mod synth;

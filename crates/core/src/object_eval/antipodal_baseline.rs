@@ -6,7 +6,7 @@ use crate::cloud::index::CloudIndex;
 use crate::cloud::PointCloud;
 use crate::detect::gripper::Gripper;
 use crate::detect::pipeline::{preferred_approach, Grasp};
-use crate::detect::pose::grasp_pose;
+use crate::detect::pose::{grasp_pose_with, GraspPose};
 use crate::geometry::{add, mean, scale};
 use crate::mechanics::antipodal_candidates;
 use crate::{CoreError, Result};
@@ -26,6 +26,23 @@ pub fn antipodal_grasps(
     top_k: usize,
     approach_steps: usize,
     seed: u64,
+) -> Result<AntipodalGrasps> {
+    antipodal_grasps_with(
+        cloud,
+        gripper,
+        (samples, mu, top_k, approach_steps, seed),
+        &|_, _| true,
+    )
+}
+
+/// [`antipodal_grasps`] where a pose must also pass `accept(pose, index)` (the single-view
+/// obstacles: support plane, way in), the other arguments being `(samples, mu, top_k,
+/// approach_steps, seed)`.
+pub fn antipodal_grasps_with(
+    cloud: &PointCloud,
+    gripper: &Gripper,
+    (samples, mu, top_k, approach_steps, seed): (usize, f32, usize, usize, u64),
+    accept: &dyn Fn(&GraspPose, &CloudIndex) -> bool,
 ) -> Result<AntipodalGrasps> {
     let normals = cloud
         .normals
@@ -50,7 +67,9 @@ pub fn antipodal_grasps(
         }
         let (c1, c2) = (pts[i], pts[j]);
         let preferred = preferred_approach(cloud, scale(add(c1, c2), 0.5), centroid, true);
-        let Some(p) = grasp_pose(pts, &index, c1, c2, preferred, gripper, approach_steps) else {
+        let ok = |p: &GraspPose| accept(p, &index);
+        let Some(p) = grasp_pose_with(pts, &index, c1, c2, preferred, gripper, approach_steps, &ok)
+        else {
             continue;
         };
         grasps.push(Grasp::new(score, p, [c1, c2], [normals[i], normals[j]]));

@@ -13,6 +13,7 @@ pub mod physical;
 pub mod precision;
 pub mod protocol;
 pub mod recording;
+pub mod single_view;
 pub mod summary;
 pub mod true_normals;
 

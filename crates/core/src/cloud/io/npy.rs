@@ -157,6 +157,12 @@ pub fn load_npy_points(path: impl AsRef<Path>) -> Result<PointCloud> {
     let organised = match shape.as_slice() {
         [_, 3] => false,
         [_, _, 3] => true,
+        [_, _] | [_, _, 1] => {
+            return Err(ferr(
+                path,
+                format!("wrong .npy shape {shape:?}: need N×3 or H×W×3 points (an H×W depth image needs --intrinsics)"),
+            ))
+        }
         _ => {
             return Err(ferr(
                 path,

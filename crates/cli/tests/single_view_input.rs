@@ -1,0 +1,116 @@
+//! Bad single-view input: a clear error or a clear "0 grasps because …", never a panic.
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_rcvgrasp");
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+/// A little-endian float32 `.npy` of `shape`.
+fn npy(shape: &str, values: &[f32]) -> Vec<u8> {
+    let mut v = b"\x93NUMPY\x01\x00".to_vec();
+    let header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape}, }}");
+    let pad = 64 - (10 + header.len() + 1) % 64;
+    let h = format!("{header}{}\n", " ".repeat(pad));
+    v.extend((h.len() as u16).to_le_bytes());
+    v.extend(h.as_bytes());
+    for x in values {
+        v.extend(x.to_le_bytes());
+    }
+    v
+}
+
+/// Runs the binary: exit ≠ 0, no panic, `expect` in the message.
+fn refused(args: &[&str], expect: &str) {
+    let out = Command::new(BIN).args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    assert!(
+        err.contains(expect),
+        "{args:?}: expected `{expect}` in: {err}"
+    );
+}
+
+const K: &[u8] = b"525 0 32\n0 525 24\n0 0 1\n";
+
+#[test]
+fn a_depth_array_without_intrinsics_says_it_needs_them() {
+    let t = tempfile::tempdir().unwrap();
+    let d = write(t.path(), "depth.npy", &npy("(48, 64)", &[0.5; 48 * 64]));
+    refused(&["detect", d.to_str().unwrap()], "needs --intrinsics");
+}
+
+#[test]
+fn a_view_with_no_valid_pixel_is_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let d = write(t.path(), "nan.npy", &npy("(48, 64)", &[f32::NAN; 48 * 64]));
+    let k = write(t.path(), "K.txt", K);
+    refused(
+        &[
+            "detect",
+            d.to_str().unwrap(),
+            "--intrinsics",
+            k.to_str().unwrap(),
+        ],
+        "nan.npy",
+    );
+}
+
+#[test]
+fn a_view_that_is_only_a_table_gives_zero_grasps_and_says_why() {
+    let t = tempfile::tempdir().unwrap();
+    // A flat depth image: one plane 0.5 m away, removed as the table.
+    let d = write(t.path(), "flat.npy", &npy("(48, 64)", &[0.5; 48 * 64]));
+    let k = write(t.path(), "K.txt", K);
+    refused(
+        &[
+            "detect",
+            d.to_str().unwrap(),
+            "--intrinsics",
+            k.to_str().unwrap(),
+            "--voxel-mm",
+            "0",
+            "--remove-plane-mm",
+            "5",
+        ],
+        "0 grasps",
+    );
+}
+
+#[test]
+fn single_view_of_several_fused_views_is_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let k = write(t.path(), "K.txt", K);
+    let mut values = Vec::new();
+    for v in 0..48 {
+        for u in 0..64 {
+            values.push(0.5 + 0.001 * ((u + v) % 7) as f32);
+        }
+    }
+    let d = write(t.path(), "d.npy", &npy("(48, 64)", &values));
+    let id = write(t.path(), "id.txt", b"1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+    let up = write(t.path(), "up.txt", b"1 0 0 0\n0 1 0 0\n0 0 1 1\n0 0 0 1\n");
+    let s = |p: &PathBuf| p.to_str().unwrap().to_string();
+    let (d, k, id, up) = (s(&d), s(&k), s(&id), s(&up));
+    refused(
+        &[
+            "detect",
+            &d,
+            &d,
+            "--intrinsics",
+            &k,
+            "--extrinsic",
+            &id,
+            "--extrinsic",
+            &up,
+            "--views",
+            "single",
+        ],
+        "needs one viewpoint",
+    );
+}
