@@ -73,6 +73,7 @@ fn detect_writes_every_output_in_its_documented_layout() {
         "approach",
         "contacts",
         "contact_normals",
+        "contacts_observed",
     ];
     grasp_keys.sort();
     for g in grasps {
