@@ -121,6 +121,10 @@ fn failed(object: &str, e: f32, a: f32, method: &str, error: &str) -> SingleView
         valid: 0,
         through_table: 0,
         with_hypothesised_contact: 0,
+        failed_miss: 0,
+        failed_opening: 0,
+        failed_collision: 0,
+        failed_force_closure: 0,
         precision_at_10: 0.0,
         seconds: 0.0,
         error: Some(error.into()),
@@ -137,11 +141,16 @@ fn summary(rows: &[&SingleViewRow]) -> String {
     let hyp: usize = rows.iter().map(|r| r.with_hypothesised_contact).sum();
     let table: usize = rows.iter().map(|r| r.through_table).sum();
     let secs = rows.iter().map(|r| r.seconds).sum::<f64>() / n;
+    let sum = |f: fn(&SingleViewRow) -> usize| rows.iter().map(|r| f(r)).sum::<usize>();
     format!(
-        "{p10:.2} | {:.0} % | {:.1} | {table} | {:.0} % | {secs:.2}",
+        "{p10:.2} | {:.0} % | {:.1} | {table} | {:.0} % | {} / {} / {} / {} | {secs:.2}",
         100.0 * full,
         returned as f64 / n,
-        100.0 * hyp as f64 / returned.max(1) as f64
+        100.0 * hyp as f64 / returned.max(1) as f64,
+        sum(|r| r.failed_miss),
+        sum(|r| r.failed_opening),
+        sum(|r| r.failed_collision),
+        sum(|r| r.failed_force_closure),
     )
 }
 
@@ -169,8 +178,8 @@ fn markdown(
         cfg.top_k,
         gripper.name
     );
-    let head = "| P@10 (μ = 0.5) | views with 10 grasps | grasps / view | through the table | grasps with a hypothesised contact | s / view |";
-    let rule = "|---:|---:|---:|---:|---:|---:|";
+    let head = "| P@10 (μ = 0.5) | views with 10 grasps | grasps / view | through the table | grasps with a hypothesised contact | failed: miss / opening / collision / force closure | s / view |";
+    let rule = "|---:|---:|---:|---:|---:|---:|---:|";
     let _ = writeln!(s, "## All views\n\n| method {head}\n|---{rule}");
     for m in methods {
         let r: Vec<&SingleViewRow> = rows.iter().filter(|r| &r.method == m).collect();

@@ -59,6 +59,13 @@ pub struct SingleViewRow {
     pub through_table: usize,
     /// Returned grasps with at least one hypothesised contact.
     pub with_hypothesised_contact: usize,
+    /// Why the invalid ones failed on the mesh, first reason only: the closing line misses the
+    /// object, the real opening is outside the gripper's range, the gripper hits the object,
+    /// the real contacts are not force-closed at μ = 0.5.
+    pub failed_miss: usize,
+    pub failed_opening: usize,
+    pub failed_collision: usize,
+    pub failed_force_closure: usize,
     /// P@10 at μ = 0.5 (missing grasps count as failures).
     pub precision_at_10: f64,
     pub seconds: f64,
@@ -172,6 +179,10 @@ pub fn evaluate_single_view(
         valid: 0,
         through_table: 0,
         with_hypothesised_contact: 0,
+        failed_miss: 0,
+        failed_opening: 0,
+        failed_collision: 0,
+        failed_force_closure: 0,
         precision_at_10: 0.0,
         seconds: 0.0,
         error: None,
@@ -183,8 +194,20 @@ pub fn evaluate_single_view(
                 .take(cfg.top_k)
                 .map(|g| {
                     let table = crosses_plane(g, gripper, plane);
-                    let ok = check_grasp(mesh, g, gripper)?.valid(HEADLINE_MU) && !table;
-                    Ok((ok, table, g.contacts_observed.contains(&false)))
+                    let c = check_grasp(mesh, g, gripper)?;
+                    let ok = c.valid(HEADLINE_MU) && !table;
+                    let why: u8 = if c.contacts.is_none() {
+                        1
+                    } else if !c.opening_ok {
+                        2
+                    } else if c.collides {
+                        3
+                    } else if !c.valid(HEADLINE_MU) {
+                        4
+                    } else {
+                        0
+                    };
+                    Ok((ok, table, g.contacts_observed.contains(&false), why))
                 })
                 .collect::<Result<Vec<_>>>()
         });
@@ -194,6 +217,11 @@ pub fn evaluate_single_view(
             row.valid = v.iter().filter(|x| x.0).count();
             row.through_table = v.iter().filter(|x| x.1).count();
             row.with_hypothesised_contact = v.iter().filter(|x| x.2).count();
+            let count = |k: u8| v.iter().filter(|x| x.3 == k).count();
+            row.failed_miss = count(1);
+            row.failed_opening = count(2);
+            row.failed_collision = count(3);
+            row.failed_force_closure = count(4);
             let valid: Vec<bool> = v.iter().map(|x| x.0).collect();
             row.precision_at_10 = precision_at_k(&valid, 10);
         }
