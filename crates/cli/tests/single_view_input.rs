@@ -114,3 +114,44 @@ fn single_view_of_several_fused_views_is_refused() {
         "needs one viewpoint",
     );
 }
+
+#[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
+#[test]
+fn a_real_depth_image_gives_grasps_that_say_which_contacts_were_hypothesised() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/scenes/graspnet6dof_mustard"
+    );
+    let t = tempfile::tempdir().unwrap();
+    let json = t.path().join("g.json");
+    let out = Command::new(BIN)
+        .args([
+            "detect",
+            &format!("{scene}/depth.npy"),
+            "--intrinsics",
+            &format!("{scene}/K.txt"),
+            "--remove-plane-mm",
+            "8",
+            "--out",
+            json.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    assert_eq!(v["stats"]["views"], "single");
+    assert!(v["single_view"]["support_plane"].is_array());
+    let grasps = v["grasps"].as_array().unwrap();
+    assert!(grasps.len() >= 5, "{} grasps", grasps.len());
+    assert!(grasps.iter().any(|g| g["contacts_observed"]
+        .as_array()
+        .unwrap()
+        .contains(&false.into())));
+    assert!(grasps
+        .iter()
+        .all(|g| g["gripper_unobserved_fraction"].is_number() && g["cluster"].is_number()));
+}
