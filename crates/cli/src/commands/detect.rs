@@ -18,6 +18,27 @@ pub enum PatchModeArg {
     /// The thesis: the 1 024 nearest points.
     Nearest,
 }
+/// One view or several.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ViewsArg {
+    /// Single when the input has exactly one viewpoint (a depth image, an organised cloud).
+    Auto,
+    /// One camera: hypothesise each object's hidden side (a cloud without a viewpoint is taken as
+    /// seen from its frame's origin).
+    Single,
+    /// Two-sided (fused views, meshes): no completion.
+    Multi,
+}
+
+impl From<ViewsArg> for Views {
+    fn from(v: ViewsArg) -> Self {
+        match v {
+            ViewsArg::Auto => Views::Auto,
+            ViewsArg::Single => Views::Single,
+            ViewsArg::Multi => Views::Multi,
+        }
+    }
+}
 use anyhow::{bail, Context};
 use rcvgrasp_core::cloud::inputs::InputSet;
 use rcvgrasp_core::cloud::PointCloud;
@@ -27,6 +48,7 @@ use rcvgrasp_core::detect::gripper::Gripper;
 use rcvgrasp_core::detect::output::{graspgroup_npy, markers_ply, write_all, GraspReport};
 use rcvgrasp_core::detect::pipeline::{detect, DetectConfig, Detection, Preprocess};
 use rcvgrasp_core::detect::sampling::Sampling;
+use rcvgrasp_core::detect::views::Views;
 use rcvgrasp_core::{GraspConstraints, PatchSpec};
 use std::path::{Path, PathBuf};
 
@@ -91,9 +113,16 @@ pub struct Args {
     /// Workspace crop box in metres: x0,y0,z0,x1,y1,z1.
     #[arg(long, value_delimiter = ',', num_args = 6)]
     pub crop: Option<Vec<f32>>,
-    /// Remove the dominant plane (a table) with this inlier distance in mm.
+    /// Remove the dominant plane (a table) with this inlier distance in mm. On a single view the
+    /// plane stays an obstacle: no gripper part may cross it.
     #[arg(long)]
     pub remove_plane_mm: Option<f32>,
+    /// One view (hidden sides hypothesised by mirror symmetry, marked in the output) or several.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub views: ViewsArg,
+    /// On a single view, use the observed surface only (no hypothesised hidden side).
+    #[arg(long)]
+    pub no_completion: bool,
     /// JSON output (schema in the README).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -176,20 +205,44 @@ pub fn config(a: &Args) -> anyhow::Result<DetectConfig> {
         top_k: a.top,
         pairing: a.pairing.into(),
         all_pairs: a.all_pairs,
+        views: a.views.into(),
+        completion: !a.no_completion,
         ..Default::default()
     })
 }
 
 fn print_table(d: &Detection) {
+    let single = d.single_view.is_some();
     println!(
-        "{:>3}  {:>6}  {:>8}  {:>26}  {:>22}",
-        "#", "score", "width mm", "position (m)", "approach"
+        "{:>3}  {:>6}  {:>8}  {:>26}  {:>22}{}",
+        "#",
+        "score",
+        "width mm",
+        "position (m)",
+        "approach",
+        if single {
+            "  contacts  obj  unseen"
+        } else {
+            ""
+        }
     );
     for (k, g) in d.grasps.iter().enumerate() {
         let p = g.position;
         let x = g.approach;
+        let extra = if single {
+            let o = |b: bool| if b { 'o' } else { 'h' };
+            format!(
+                "  {}{}        {:>3}  {:>5.0} %",
+                o(g.contacts_observed[0]),
+                o(g.contacts_observed[1]),
+                g.cluster.unwrap_or(0),
+                100.0 * g.gripper_unobserved_fraction.unwrap_or(0.0)
+            )
+        } else {
+            String::new()
+        };
         println!(
-            "{:>3}  {:>6.3}  {:>8.1}  ({:>7.4}, {:>7.4}, {:>7.4})  ({:>5.2}, {:>5.2}, {:>5.2})",
+            "{:>3}  {:>6.3}  {:>8.1}  ({:>7.4}, {:>7.4}, {:>7.4})  ({:>5.2}, {:>5.2}, {:>5.2}){extra}",
             k + 1,
             g.score,
             g.width * 1e3,
@@ -200,6 +253,32 @@ fn print_table(d: &Detection) {
             x[1],
             x[2]
         );
+    }
+    if let Some(sv) = &d.single_view {
+        println!(
+            "single view from ({:.3}, {:.3}, {:.3}){}; table {}; contacts: o observed, h hypothesised; unseen = share of the gripper where the sensor did not look",
+            sv.viewpoint[0],
+            sv.viewpoint[1],
+            sv.viewpoint[2],
+            if sv.viewpoint_assumed { " (assumed: the input has no viewpoint)" } else { "" },
+            if sv.support_plane.is_some() { "removed, kept as an obstacle" } else { "none removed" }
+        );
+        for c in &sv.clusters {
+            let what = match &c.completion {
+                None => "not completed (--no-completion)".to_string(),
+                Some(cc) if cc.completed => format!(
+                    "{} hypothesised points (mirror plane: {:.0} % of mirrored points hidden, {:.0} % contradicting the view)",
+                    cc.hypothesised_points,
+                    cc.plane.map_or(0.0, |p| 100.0 * p.hidden),
+                    cc.plane.map_or(0.0, |p| 100.0 * p.violation)
+                ),
+                Some(cc) => format!("not completed: {}", cc.why_not.as_deref().unwrap_or("")),
+            };
+            println!(
+                "  object {}: {} observed points, {what}",
+                c.id, c.observed_points
+            );
+        }
     }
     let s = &d.stats;
     println!(
@@ -269,7 +348,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         &gripper,
         &d.grasps,
         &d.stats,
-    );
+    )
+    .with_single_view(d.single_view.as_ref());
     let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
     if let Some(p) = &a.out {
         files.push((p, serde_json::to_vec_pretty(&report)?));

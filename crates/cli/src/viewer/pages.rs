@@ -19,7 +19,23 @@ const PAGE_SEED: u64 = 0x5ee;
 pub fn detect_page(d: &Detection, gripper: &Gripper, inputs: &str) -> PageData {
     let centre = mean(d.cloud.points.iter().copied());
     let (up, view) = default_view(&d.cloud.viewpoints, centre);
-    let cloud = PointSet::new(&d.cloud.points, None, PAGE_POINT_CAP, PAGE_SEED);
+    // Single views: the measured points and the hypothesised hidden side as separate sets, the
+    // latter behind its own toggle.
+    let (observed, hypothesised): (Vec<P3>, Vec<P3>) = {
+        let (o, h): (Vec<_>, Vec<_>) = d
+            .cloud
+            .points
+            .iter()
+            .enumerate()
+            .partition(|(k, _)| !d.hypothesised.get(*k).copied().unwrap_or(false));
+        (
+            o.into_iter().map(|(_, p)| *p).collect(),
+            h.into_iter().map(|(_, p)| *p).collect(),
+        )
+    };
+    let cloud = PointSet::new(&observed, None, PAGE_POINT_CAP, PAGE_SEED);
+    let hypothesised = (!hypothesised.is_empty())
+        .then(|| PointSet::new(&hypothesised, None, PAGE_POINT_CAP, PAGE_SEED));
     PageData {
         schema: SCHEMA,
         title: format!("{} grasps on {inputs}", d.grasps.len()),
@@ -38,7 +54,7 @@ pub fn detect_page(d: &Detection, gripper: &Gripper, inputs: &str) -> PageData {
         up,
         view,
         cloud,
-        hypothesised: None,
+        hypothesised,
         grasps: d
             .grasps
             .iter()

@@ -15,7 +15,7 @@
 //! applies only to clouds with at least two viewpoints; single views need a hypothesis about the
 //! hidden surface instead.
 use super::gripper::Gripper;
-use super::pose::{gripper_boxes, CLEARANCE};
+use super::pose::{gripper_boxes, GraspPose, CLEARANCE};
 use crate::cloud::index::CloudIndex;
 use crate::cloud::PointCloud;
 use crate::geometry::{add, any_perpendicular, cross, dot, mean, norm, normalize, scale, sub, P3};
@@ -102,6 +102,15 @@ impl Occlusion {
     /// Whether every view has observed surface in front of `q`.
     pub fn unknown(&self, q: P3) -> bool {
         self.views.iter().all(|v| v.hidden(q))
+    }
+
+    /// Whether the gripper at `pose` keeps out of unknown space (at most
+    /// [`MAX_UNKNOWN_SAMPLES`] face samples in it).
+    pub fn admits(&self, g: &Gripper, pose: &GraspPose) -> bool {
+        let r = pose.rotation;
+        let axis = |c: usize| [r[0][c], r[1][c], r[2][c]];
+        let axes = [axis(0), axis(1), axis(2)];
+        self.unknown_samples(g, pose.position, axes, pose.width) <= MAX_UNKNOWN_SAMPLES
     }
 
     /// Face samples of the gripper boxes at this pose that lie in unknown space. `axes` are the
