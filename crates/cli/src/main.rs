@@ -38,6 +38,8 @@ enum Command {
     Render(commands::render::Args),
     /// Object-level evaluation on meshes: thesis protocol, physical validity, baselines, ACRONYM.
     EvalObjects(commands::eval_objects::Args),
+    /// Simulated grasp execution (rapier3d): close, lift and shake each grasp on the true mesh.
+    Simulate(commands::simulate::Args),
 }
 
 fn main() {
@@ -50,6 +52,7 @@ fn main() {
         Command::Render(a) => commands::render::run(a),
         Command::EvalObjects(a) => commands::eval_objects::run(a),
         Command::PlotTraining(a) => commands::plot_training::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

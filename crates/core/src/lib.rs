@@ -24,6 +24,7 @@ pub mod pair_metrics;
 pub mod patch;
 pub mod scorer;
 pub mod sensing;
+pub mod simulation;
 pub mod synth;
 
 pub use constraints::{GraspConstraints, PairGeometry, Violations};

@@ -4,6 +4,7 @@ pub mod eval;
 pub mod eval_objects;
 pub mod plot_training;
 pub mod render;
+pub mod simulate;
 pub mod synth;
 pub mod train;
 

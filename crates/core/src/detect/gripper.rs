@@ -17,6 +17,13 @@ pub struct Gripper {
     pub finger_depth_m: f32,
     pub palm_depth_m: f32,
     pub palm_width_m: f32,
+    /// Largest force each finger presses with (N), for `simulate`; detection does not use it.
+    /// Optional so older gripper files still load; simulating without it is an error.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub finger_force_limit_n: Option<f32>,
+    /// Closing speed of each finger (m/s), for `simulate`; optional like the force limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closing_speed_m_s: Option<f32>,
 }
 
 const PRESETS: [(&str, &str); 3] = [
@@ -67,6 +74,18 @@ impl Gripper {
                 return Err(format!("{name} must be in (0, 1) m, got {v}"));
             }
         }
+        if let Some(f) = self.finger_force_limit_n {
+            if !(f.is_finite() && f > 0.0 && f <= 10_000.0) {
+                return Err(format!(
+                    "finger_force_limit_n must be in (0, 10000] N, got {f}"
+                ));
+            }
+        }
+        if let Some(v) = self.closing_speed_m_s {
+            if !(v.is_finite() && v > 0.0 && v <= 2.0) {
+                return Err(format!("closing_speed_m_s must be in (0, 2] m/s, got {v}"));
+            }
+        }
         if !(self.min_opening_m.is_finite()
             && self.min_opening_m >= 0.0
             && self.min_opening_m < self.max_opening_m)
@@ -90,6 +109,10 @@ mod tests {
             assert_eq!(Gripper::load(n).unwrap().name, n);
         }
         assert_eq!(Gripper::load("piper").unwrap().max_opening_m, 0.08);
+        for (n, _) in PRESETS {
+            let g = Gripper::load(n).unwrap();
+            assert!(g.finger_force_limit_n.is_some() && g.closing_speed_m_s.is_some());
+        }
     }
 
     #[test]
@@ -110,5 +133,10 @@ mod tests {
             .to_string()
             .contains("g.toml"));
         assert!(Gripper::load("/nonexistent/g.toml").is_err());
+        let bad = format!("{}\nfinger_force_limit_n = -3\n", PRESETS[1].1);
+        assert!(Gripper::parse(&bad, Path::new("g.toml"))
+            .unwrap_err()
+            .to_string()
+            .contains("finger_force_limit_n"));
     }
 }

@@ -1,0 +1,190 @@
+//! The gripper in the physics world: the palm on a kinematic hand body that follows the
+//! protocol's trajectory, and two finger bodies on prismatic joints along the closing axis, each
+//! driven by a velocity motor (the preset's closing speed) whose force is capped at the preset's
+//! force limit, so a stalled finger squeezes with exactly that force. The boxes are the ones the
+//! detector's collision check uses ([`gripper_boxes`]): pads are flat faces, the finger width
+//! across the closing axis.
+//!
+//! Each finger's moving mass is the object's mass (at least 20 g, a Panda finger): rapier's
+//! iterative solver lets a squeezed object creep when finger and object masses differ by an
+//! order of magnitude either way (measured: a centred 154 g box slid out of 20 g fingers; a
+//! 13 g mug was pushed through by 0.5 kg fingers). A numerical choice, stated, not a physical one.
+use crate::detect::gripper::Gripper;
+use crate::detect::pose::gripper_boxes;
+use crate::geometry::P3;
+use crate::{CoreError, Result};
+use rapier3d::prelude::*;
+use std::path::Path;
+
+/// What the simulation needs beyond the geometry: from the gripper file, never guessed.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Actuation {
+    pub force_limit_n: f32,
+    pub closing_speed_m_s: f32,
+}
+
+impl Actuation {
+    /// The gripper's force limit and closing speed; a gripper file without them is refused
+    /// (a made-up default would decide which grasps hold), naming `source`.
+    pub fn from_gripper(g: &Gripper, source: &Path) -> Result<Self> {
+        let missing = |key: &str| {
+            CoreError::file(
+                source,
+                format!(
+                    "gripper `{}` has no {key}: simulating needs the finger force limit (N) and \
+                     closing speed (m/s) in the gripper file (the presets have both)",
+                    g.name
+                ),
+            )
+        };
+        Ok(Self {
+            force_limit_n: g
+                .finger_force_limit_n
+                .ok_or_else(|| missing("finger_force_limit_n"))?,
+            closing_speed_m_s: g
+                .closing_speed_m_s
+                .ok_or_else(|| missing("closing_speed_m_s"))?,
+        })
+    }
+}
+
+/// The gripper's bodies and the fingers' state along the closing axis.
+pub struct GripperBodies {
+    pub hand: RigidBodyHandle,
+    pub fingers: [RigidBodyHandle; 2],
+    pub finger_colliders: [ColliderHandle; 2],
+    /// How far each finger may travel inward before its pad reaches the centre plane (m).
+    pub travel_m: f32,
+    pub half_thickness_m: f32,
+    /// Finger centres along the closing axis in the hand frame (m), updated by `measure`.
+    pub finger_y: [f32; 2],
+    /// Each finger's speed relative to the hand (m/s), updated by `measure`.
+    pub speed_m_s: [f32; 2],
+}
+
+/// Gripper colliders touch only the object (group 2), never each other.
+pub const GRIPPER_GROUPS: InteractionGroups =
+    InteractionGroups::new(Group::GROUP_1, Group::GROUP_2);
+pub const OBJECT_GROUPS: InteractionGroups = InteractionGroups::new(Group::GROUP_2, Group::GROUP_1);
+
+/// Box centre and half extents from `(min, max)` corners.
+fn centre_half(b: &(P3, P3)) -> (Vector<Real>, Vector<Real>) {
+    let (lo, hi) = b;
+    let c = Vector::new(lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2]) / 2.0;
+    let h = Vector::new(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) / 2.0;
+    (c, h)
+}
+
+/// Inserts the gripper at `hand_pose` (grasp frame: x approach, y closing, z binormal; origin
+/// midway between the jaws), opened to `width` (pads at ±(width/2 + clearance)).
+#[allow(clippy::too_many_arguments)]
+pub fn insert_gripper(
+    bodies: &mut RigidBodySet,
+    colliders: &mut ColliderSet,
+    joints: &mut ImpulseJointSet,
+    g: &Gripper,
+    act: Actuation,
+    hand_pose: Isometry<Real>,
+    width: f32,
+    friction: f32,
+    finger_mass_kg: f32,
+) -> GripperBodies {
+    let [f_plus, f_minus, palm] = gripper_boxes(g, width);
+    let hand = bodies.insert(
+        RigidBodyBuilder::kinematic_position_based()
+            .position(hand_pose)
+            .can_sleep(false),
+    );
+    let (pc, ph) = centre_half(&palm);
+    colliders.insert_with_parent(
+        ColliderBuilder::cuboid(ph.x, ph.y, ph.z)
+            .translation(pc)
+            .friction(friction)
+            .collision_groups(GRIPPER_GROUPS),
+        hand,
+        bodies,
+    );
+    let mut fingers = [hand; 2];
+    let mut finger_colliders = [ColliderHandle::invalid(); 2];
+    let mut finger_y = [0.0; 2];
+    let (c0, h0) = centre_half(&f_plus);
+    let travel_m = c0.y - h0.y;
+    for (k, b) in [f_plus, f_minus].iter().enumerate() {
+        let (c, h) = centre_half(b);
+        let body = bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .position(hand_pose * Translation::from(c))
+                .can_sleep(false),
+        );
+        let volume = 8.0 * h.x * h.y * h.z;
+        finger_colliders[k] = colliders.insert_with_parent(
+            ColliderBuilder::cuboid(h.x, h.y, h.z)
+                .density(finger_mass_kg / volume)
+                .friction(friction)
+                .restitution(0.0)
+                .collision_groups(GRIPPER_GROUPS),
+            body,
+            bodies,
+        );
+        // Finger 0 sits on +y and closes toward −y; finger 1 the mirror image. The joint
+        // coordinate is 0 at the open pose.
+        let (limits, velocity) = if k == 0 {
+            ([-travel_m, 0.0], -act.closing_speed_m_s)
+        } else {
+            ([0.0, travel_m], act.closing_speed_m_s)
+        };
+        // Force-based damper F = D·(v_target − v), D chosen so F reaches the cap once the finger
+        // is slowed by 1 %: a stalled finger presses with the force limit, not less.
+        let damping = 100.0 * act.force_limit_n / act.closing_speed_m_s;
+        let joint = PrismaticJointBuilder::new(Vector::y_axis())
+            .local_anchor1(Point::from(c))
+            .local_anchor2(Point::origin())
+            .limits(limits)
+            .motor_model(MotorModel::ForceBased)
+            .motor_velocity(velocity, damping)
+            .motor_max_force(act.force_limit_n)
+            .contacts_enabled(false);
+        joints.insert(hand, body, joint, true);
+        fingers[k] = body;
+        finger_y[k] = c.y;
+    }
+    GripperBodies {
+        hand,
+        fingers,
+        finger_colliders,
+        travel_m,
+        half_thickness_m: h0.y,
+        finger_y,
+        speed_m_s: [0.0; 2],
+    }
+}
+
+impl GripperBodies {
+    /// Reads each finger's offset and speed along the closing axis, relative to the hand.
+    pub fn measure(&mut self, bodies: &RigidBodySet) {
+        let hand = &bodies[self.hand];
+        let inv = hand.position().inverse();
+        let axis = hand.position().rotation * Vector::y();
+        for k in 0..2 {
+            let f = &bodies[self.fingers[k]];
+            self.finger_y[k] = (inv * f.position()).translation.y;
+            self.speed_m_s[k] = (f.linvel() - hand.linvel()).dot(&axis);
+        }
+    }
+
+    /// Sends the hand (and with it, through the joints, the fingers) to `hand_pose`.
+    pub fn drive(&mut self, bodies: &mut RigidBodySet, hand_pose: Isometry<Real>) {
+        bodies[self.hand].set_next_kinematic_position(hand_pose);
+    }
+
+    /// Opening between the pads (m).
+    pub fn opening(&self) -> f32 {
+        (self.finger_y[0] - self.half_thickness_m) - (self.finger_y[1] + self.half_thickness_m)
+    }
+
+    /// Midpoint of the pads along the closing axis in the hand frame (the other coordinates
+    /// are the hand's: the joints hold them).
+    pub fn pad_midpoint(&self) -> Vector<Real> {
+        Vector::new(0.0, (self.finger_y[0] + self.finger_y[1]) / 2.0, 0.0)
+    }
+}

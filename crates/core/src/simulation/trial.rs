@@ -1,0 +1,306 @@
+//! One grasp trial in rapier: jaws open at the grasp pose (a start inside the object is a
+//! collision, never simulated), close without gravity until both fingers stall at the force
+//! limit, lift 10 cm with gravity, then shake (see [`SimConfig`]). After each stage the object must
+//! touch both pads; the trial stops at the first stage it does not.
+use super::config::SimConfig;
+use super::gripper_bodies::{insert_gripper, Actuation, GripperBodies, OBJECT_GROUPS};
+use super::object_body::SimObject;
+use super::protocol::{lifted, shaken};
+use crate::detect::gripper::Gripper;
+use crate::detect::pose::CLEARANCE;
+use crate::geometry::P3;
+use crate::mechanics::{collides_with_mesh, MeshIndex};
+use crate::{CoreError, Result};
+use rapier3d::na::{Matrix3, UnitQuaternion};
+use rapier3d::prelude::*;
+use serde::Serialize;
+
+/// A grasp to try, in the mesh frame: `rotation` row-major with columns approach, closing axis,
+/// binormal (detect's convention); the pads start at ±(`width`/2 + 3 mm) on the closing axis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SimGrasp {
+    pub position: P3,
+    pub rotation: [[f32; 3]; 3],
+    pub width: f32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Still between both pads after the last shake stage.
+    Held,
+    /// Lost contact with a pad during lift or shake (`failed_stage` says when).
+    Dropped,
+    /// The jaws closed without holding it between both pads.
+    Missed,
+    /// The open gripper already overlaps the object: not simulated.
+    Collision,
+}
+
+/// What one trial measured.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrialResult {
+    pub outcome: Outcome,
+    /// Stages passed, in [`SimConfig::stage_labels`] order (0 = not even held after closing).
+    pub stages_held: usize,
+    /// Label of the first stage failed, if any.
+    pub failed_stage: Option<String>,
+    /// `stages_held` plus 0.5/(1 + slip in mm): a continuous margin, ties broken by less slip.
+    pub margin: f32,
+    /// How far the object's centre of mass moved in the hand frame from the end of closing to the
+    /// end of the trial (m).
+    pub slip_m: f32,
+    /// Jaw opening when the fingers stopped (m).
+    pub closed_width_m: f32,
+    /// Simulated time (s).
+    pub sim_time_s: f32,
+}
+
+impl TrialResult {
+    pub fn success(&self) -> bool {
+        self.outcome == Outcome::Held
+    }
+
+    fn not_simulated(outcome: Outcome, failed: &str) -> Self {
+        Self {
+            outcome,
+            stages_held: 0,
+            failed_stage: Some(failed.into()),
+            margin: 0.0,
+            slip_m: 0.0,
+            closed_width_m: f32::NAN,
+            sim_time_s: 0.0,
+        }
+    }
+}
+
+/// Rotation matrix (row-major, orthonormal within 1e-3, determinant +1) → unit quaternion.
+pub fn rigid_rotation(r: &[[f32; 3]; 3]) -> Result<UnitQuaternion<Real>> {
+    let m = Matrix3::new(
+        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+    );
+    let finite = m.iter().all(|v| v.is_finite());
+    let orthonormal = (m.transpose() * m - Matrix3::identity()).abs().max() < 1e-3;
+    if !(finite && orthonormal && m.determinant() > 0.0) {
+        return Err(CoreError::Input(format!(
+            "rotation {r:?} is not a rigid rotation (orthonormal, determinant +1)"
+        )));
+    }
+    Ok(UnitQuaternion::from_matrix(&m))
+}
+
+/// A rapier world with the object at rest in the mesh frame and the open gripper.
+struct World {
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    joints: ImpulseJointSet,
+    multibody: MultibodyJointSet,
+    islands: IslandManager,
+    broad: DefaultBroadPhase,
+    narrow: NarrowPhase,
+    ccd: CCDSolver,
+    pipeline: PhysicsPipeline,
+    params: IntegrationParameters,
+    object: RigidBodyHandle,
+    object_collider: ColliderHandle,
+    time: f32,
+}
+
+impl World {
+    fn step(&mut self, gravity: f32) {
+        self.pipeline.step(
+            &Vector::new(0.0, 0.0, -gravity),
+            &self.params,
+            &mut self.islands,
+            &mut self.broad,
+            &mut self.narrow,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.joints,
+            &mut self.multibody,
+            &mut self.ccd,
+            None,
+            &(),
+            &(),
+        );
+        self.time += self.params.dt;
+    }
+
+    fn touches(&self, c: ColliderHandle) -> bool {
+        self.narrow
+            .contact_pair(c, self.object_collider)
+            .is_some_and(|p| p.has_any_active_contact)
+    }
+
+    fn object_com(&self) -> Point<Real> {
+        // Rapier keeps the centre of mass in world coordinates.
+        *self.bodies[self.object].center_of_mass()
+    }
+}
+
+/// Runs one trial. `index` is the object's mesh (for the start-pose collision test, exact
+/// against the triangles); `object` its decomposition.
+pub fn run_trial(
+    object: &SimObject,
+    index: &MeshIndex,
+    gripper: &Gripper,
+    act: Actuation,
+    grasp: &SimGrasp,
+    cfg: &SimConfig,
+) -> Result<TrialResult> {
+    let q = rigid_rotation(&grasp.rotation)?;
+    if !(grasp.position.iter().all(|v| v.is_finite())
+        && grasp.width.is_finite()
+        && grasp.width >= 0.0
+        && grasp.width / 2.0 + CLEARANCE <= gripper.max_opening_m / 2.0 + 1e-4)
+    {
+        return Err(CoreError::Input(format!(
+            "grasp width {} m (or position) is outside the gripper's opening",
+            grasp.width
+        )));
+    }
+    if collides_with_mesh(index, grasp.position, grasp.rotation, grasp.width, gripper)? {
+        return Ok(TrialResult::not_simulated(
+            Outcome::Collision,
+            "open gripper overlaps the object",
+        ));
+    }
+    let p = grasp.position;
+    let start = Isometry::from_parts(Translation::new(p[0], p[1], p[2]), q);
+
+    let mut bodies = RigidBodySet::new();
+    let mut colliders = ColliderSet::new();
+    let object_body = bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .additional_mass_properties(object.mass_properties)
+            .can_sleep(false),
+    );
+    let object_collider = colliders.insert_with_parent(
+        ColliderBuilder::new(object.shape.clone())
+            .density(0.0)
+            .friction(cfg.friction)
+            .restitution(0.0)
+            .collision_groups(OBJECT_GROUPS),
+        object_body,
+        &mut bodies,
+    );
+    let mut joints = ImpulseJointSet::new();
+    // Finger moving mass: the object's, at least a Panda finger's 20 g (see gripper_bodies).
+    let finger_mass = object.mass_kg().max(0.02);
+    let mut g = insert_gripper(
+        &mut bodies,
+        &mut colliders,
+        &mut joints,
+        gripper,
+        act,
+        start,
+        grasp.width,
+        cfg.friction,
+        finger_mass,
+    );
+    // Objects are ~10 cm: rapier's tolerances (1 mm allowed penetration, 2 mm contact prediction
+    // at length_unit 1) scale down to 0.1 mm and 0.2 mm.
+    let params = IntegrationParameters {
+        dt: cfg.dt_s,
+        contact_natural_frequency: cfg.contact_frequency_hz,
+        length_unit: 0.1,
+        ..IntegrationParameters::default()
+    };
+    let mut w = World {
+        bodies,
+        colliders,
+        joints,
+        multibody: MultibodyJointSet::new(),
+        islands: IslandManager::new(),
+        broad: DefaultBroadPhase::new(),
+        narrow: NarrowPhase::new(),
+        ccd: CCDSolver::new(),
+        pipeline: PhysicsPipeline::new(),
+        params,
+        object: object_body,
+        object_collider,
+        time: 0.0,
+    };
+    let steps = |s: f32| (s / cfg.dt_s).round().max(1.0) as usize;
+    // One step: the hand sent to its next pose, physics, then the fingers' state read back.
+    let advance = |w: &mut World, g: &mut GripperBodies, pose: Isometry<Real>, gravity: f32| {
+        g.drive(&mut w.bodies, pose);
+        w.step(gravity);
+        g.measure(&w.bodies);
+    };
+    let labels = cfg.stage_labels();
+    let held = |w: &World, g: &GripperBodies| g.finger_colliders.iter().all(|&c| w.touches(c));
+
+    // Close: until both fingers have stopped (speed below 2 % of the closing speed for 5 steps).
+    let mut still = 0;
+    for _ in 0..steps(cfg.max_close_s) {
+        advance(&mut w, &mut g, start, 0.0);
+        let moving = g
+            .speed_m_s
+            .iter()
+            .any(|v| v.abs() > 0.02 * act.closing_speed_m_s);
+        still = if moving { 0 } else { still + 1 };
+        if still >= 5 && w.time > 0.02 {
+            break;
+        }
+    }
+    for _ in 0..steps(cfg.settle_s) {
+        advance(&mut w, &mut g, start, 0.0);
+    }
+    let closed_width_m = g.opening();
+    let fail = |w: &World, outcome, stages_held: usize, slip_m: f32| TrialResult {
+        outcome,
+        stages_held,
+        failed_stage: labels.get(stages_held).cloned(),
+        margin: stages_held as f32 + 0.5 / (1.0 + 1000.0 * slip_m),
+        slip_m,
+        closed_width_m,
+        sim_time_s: w.time,
+    };
+    if !held(&w, &g) || closed_width_m < 1e-3 {
+        let mut r = fail(&w, Outcome::Missed, 0, 0.0);
+        r.margin = 0.0;
+        return Ok(r);
+    }
+    // The object's centre of mass relative to the pads (hand frame, from the pads' midpoint,
+    // which moves along the closing axis when the object sits off-centre).
+    let hand_frame_com = |w: &World, g: &GripperBodies| {
+        (w.bodies[g.hand].position().inverse() * w.object_com()).coords - g.pad_midpoint()
+    };
+    let com0 = hand_frame_com(&w, &g);
+    let slip = |w: &World, g: &GripperBodies| (hand_frame_com(w, g) - com0).norm();
+
+    // Lift, then hold.
+    let n = steps(cfg.lift_s);
+    for i in 1..=n {
+        let next = lifted(&start, cfg.lift_m, i as f32 / n as f32);
+        advance(&mut w, &mut g, next, cfg.gravity);
+    }
+    let top = lifted(&start, cfg.lift_m, 1.0);
+    for _ in 0..steps(cfg.hold_s) {
+        advance(&mut w, &mut g, top, cfg.gravity);
+    }
+    if !held(&w, &g) {
+        return Ok(fail(&w, Outcome::Dropped, 1, slip(&w, &g)));
+    }
+    for (k, stage) in cfg.shake.iter().enumerate() {
+        let n = steps(stage.duration_s());
+        for i in 1..=n {
+            let t = i as f32 * stage.duration_s() / n as f32;
+            advance(&mut w, &mut g, shaken(&top, stage, t), cfg.gravity);
+        }
+        if !held(&w, &g) {
+            return Ok(fail(&w, Outcome::Dropped, 2 + k, slip(&w, &g)));
+        }
+    }
+    let slip_m = slip(&w, &g);
+    Ok(TrialResult {
+        outcome: Outcome::Held,
+        stages_held: labels.len(),
+        failed_stage: None,
+        margin: labels.len() as f32 + 0.5 / (1.0 + 1000.0 * slip_m),
+        slip_m,
+        closed_width_m,
+        sim_time_s: w.time,
+    })
+}
