@@ -481,3 +481,129 @@ fn render_no_views() {
     ]);
     refused(&args, "--views");
 }
+
+/// `simulate` fixtures: a closed 40 mm box (OBJ), the same box with a face missing, a detect
+/// JSON with one grasp across it, and a gripper file without force limit.
+mod simulate {
+    use super::*;
+
+    const BOX_V: &str = "v -0.02 -0.02 -0.02\nv 0.02 -0.02 -0.02\nv -0.02 0.02 -0.02\nv 0.02 0.02 -0.02\nv -0.02 -0.02 0.02\nv 0.02 -0.02 0.02\nv -0.02 0.02 0.02\nv 0.02 0.02 0.02\n";
+    const BOX_F: [&str; 12] = [
+        "1 3 4", "1 4 2", "5 6 8", "5 8 7", "1 2 6", "1 6 5", "3 7 8", "3 8 4", "1 5 7", "1 7 3",
+        "2 4 8", "2 8 6",
+    ];
+    const GRASP: &str = r#"{"schema":"rcvgrasp.grasps/1","units":"metres","grasps":[
+        {"position":[0,0,0.015],"rotation":[[0,0,1],[0,1,0],[-1,0,0]],"width":0.04}]}"#;
+
+    fn obj(faces: &[&str]) -> String {
+        let mut s = BOX_V.to_string();
+        for f in faces {
+            s += &format!("f {f}\n");
+        }
+        s
+    }
+
+    struct Sim {
+        _dir: tempfile::TempDir,
+        mesh: PathBuf,
+        open_mesh: PathBuf,
+        grasps: PathBuf,
+        out: PathBuf,
+        d: PathBuf,
+    }
+
+    impl Sim {
+        fn new() -> Self {
+            let t = tempfile::tempdir().unwrap();
+            let d = t.path().to_path_buf();
+            Sim {
+                mesh: write(&d, "box.obj", obj(&BOX_F).as_bytes()),
+                open_mesh: write(&d, "open.obj", obj(&BOX_F[..11]).as_bytes()),
+                grasps: write(&d, "g.json", GRASP.as_bytes()),
+                out: d.join("out.json"),
+                d,
+                _dir: t,
+            }
+        }
+
+        fn args(&self, mesh: &Path, grasps: &Path, extra: &[&str]) -> Vec<String> {
+            let mut v = s(&[
+                "simulate",
+                "--mesh",
+                &p(mesh),
+                "--grasps",
+                &p(grasps),
+                "--gripper",
+                "franka",
+                "--out",
+                &p(&self.out),
+            ]);
+            v.extend(s(extra));
+            v
+        }
+    }
+
+    #[test]
+    fn simulate_grasps_file_not_detect_json() {
+        let f = Sim::new();
+        let bad = write(&f.d, "not-grasps.json", b"[1, 2]");
+        refused(&f.args(&f.mesh, &bad, &[]), "not-grasps.json");
+        refused(&f.args(&f.mesh, &bad, &[]), "not a detect grasps file");
+        assert!(!f.out.exists());
+    }
+
+    #[test]
+    fn simulate_non_rigid_pose() {
+        let f = Sim::new();
+        let sheared = write(
+            &f.d,
+            "sheared.json",
+            GRASP.replace("[[0,0,1]", "[[0,0.5,1]").as_bytes(),
+        );
+        refused(&f.args(&f.mesh, &sheared, &[]), "not a rigid rotation");
+        assert!(!f.out.exists());
+    }
+
+    #[test]
+    fn simulate_mesh_not_closed() {
+        let f = Sim::new();
+        refused(&f.args(&f.open_mesh, &f.grasps, &[]), "open.obj");
+        refused(&f.args(&f.open_mesh, &f.grasps, &[]), "not closed");
+        assert!(!f.out.exists());
+    }
+
+    #[test]
+    fn simulate_gripper_without_force_limit() {
+        let f = Sim::new();
+        let g = write(
+            &f.d,
+            "noforce.toml",
+            b"name = \"noforce\"\nmin_opening_m = 0.0\nmax_opening_m = 0.08\nfinger_width_m = 0.018\nfinger_thickness_m = 0.012\nfinger_depth_m = 0.046\npalm_depth_m = 0.06\npalm_width_m = 0.2\n",
+        );
+        let mut a = f.args(&f.mesh, &f.grasps, &[]);
+        let k = a.iter().position(|x| x == "franka").unwrap();
+        a[k] = p(&g);
+        refused(&a, "noforce.toml");
+        refused(&a, "finger_force_limit_n");
+        assert!(!f.out.exists());
+    }
+
+    #[test]
+    fn simulate_good_input_writes_outcomes() {
+        let f = Sim::new();
+        let out = std::process::Command::new(BIN)
+            .args(f.args(&f.mesh, &f.grasps, &[]))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&f.out).unwrap()).unwrap();
+        assert_eq!(v["schema"], "rcvgrasp.sim/1");
+        assert_eq!(v["trials"].as_array().unwrap().len(), 1);
+        assert!(v["trials"][0]["result"]["outcome"].is_string());
+        assert!(v["mass_kg"].as_f64().unwrap() > 0.02);
+    }
+}

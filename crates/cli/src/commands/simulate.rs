@@ -69,10 +69,10 @@ fn gripper_from(name: &str) -> anyhow::Result<(Gripper, Actuation)> {
 pub fn sim_object(
     mesh: &TriMesh,
     path: &Path,
-    density: f32,
+    cfg: &SimConfig,
 ) -> anyhow::Result<(SimObject, MeshIndex)> {
-    let object =
-        SimObject::new(mesh, density).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let object = SimObject::with_resolution(mesh, cfg.density_kg_m3, cfg.vhacd_resolution)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let index = MeshIndex::new(mesh)?;
     Ok((object, index))
 }
@@ -139,7 +139,7 @@ fn run_acronym(a: &Args, h5: &Path) -> anyhow::Result<()> {
     };
     cfg.validate()?;
     let (gripper, act) = gripper_from(a.gripper.as_deref().unwrap_or("franka"))?;
-    let (object, index) = sim_object(&mesh, &mesh_path, cfg.density_kg_m3)?;
+    let (object, index) = sim_object(&mesh, &mesh_path, &cfg)?;
     let n = a.limit.unwrap_or(usize::MAX).min(file.transforms.len());
     let transforms = &file.transforms[..n];
     let labels = &file.object_in_gripper[..n];
@@ -250,7 +250,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     cfg.validate()?;
     let mesh = load_mesh(mesh_path, a.units.into())?;
-    let (object, index) = sim_object(&mesh, mesh_path, cfg.density_kg_m3)?;
+    let (object, index) = sim_object(&mesh, mesh_path, &cfg)?;
     let n = a.limit.unwrap_or(usize::MAX).min(detect.grasps.len());
     let batch = run_trials(&object, &index, &gripper, act, &detect.grasps[..n], &cfg)
         .with_context(|| format!("simulating {}", grasps_path.display()))?;

@@ -95,6 +95,11 @@ pub struct SimConfig {
     /// its stiffness scales with the bodies' masses, so a finger pressing with 70 N sinks
     /// millimetres into a light object; 1 kHz keeps that under rapier's allowed error.
     pub contact_frequency_hz: f32,
+    /// Rapier's length unit (m): its allowed penetration (0.001 units) and contact prediction
+    /// distance (0.002 units) scale with it. 0.1 m for household objects ~10 cm across.
+    pub length_unit_m: f32,
+    /// VHACD voxel resolution of the object's convex decomposition (parry's default 64).
+    pub vhacd_resolution: u32,
     /// Longest closing phase (s) before the trial gives up on the fingers stopping.
     pub max_close_s: f32,
     /// Settling after the fingers stop, still without gravity (s).
@@ -117,6 +122,8 @@ impl Default for SimConfig {
             density_kg_m3: 400.0,
             dt_s: 1.0 / 240.0,
             contact_frequency_hz: 1000.0,
+            length_unit_m: 0.1,
+            vhacd_resolution: 64,
             max_close_s: 1.5,
             settle_s: 0.1,
             lift_m: 0.10,
@@ -135,6 +142,8 @@ impl SimConfig {
             ("density", self.density_kg_m3, 1.0, 50_000.0),
             ("dt", self.dt_s, 1e-5, 0.05),
             ("contact frequency", self.contact_frequency_hz, 1.0, 1e5),
+            ("length unit", self.length_unit_m, 1e-3, 10.0),
+            ("VHACD resolution", self.vhacd_resolution as f32, 8.0, 512.0),
             ("closing time", self.max_close_s, 0.01, 60.0),
             ("settle time", self.settle_s, 0.0, 60.0),
             ("lift", self.lift_m, 0.0, 2.0),

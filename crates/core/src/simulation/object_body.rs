@@ -91,6 +91,11 @@ impl SimObject {
     /// VHACD with parry's defaults (64³ voxels, concavity 0.01 of the object's size, flood fill):
     /// handles and cavities keep their shape to about a voxel.
     pub fn new(mesh: &TriMesh, density_kg_m3: f32) -> Result<Self> {
+        Self::with_resolution(mesh, density_kg_m3, VHACDParameters::default().resolution)
+    }
+
+    /// [`SimObject::new`] at another VHACD voxel resolution.
+    pub fn with_resolution(mesh: &TriMesh, density_kg_m3: f32, resolution: u32) -> Result<Self> {
         let volume_m3 =
             check_solid(mesh).map_err(|e| CoreError::Input(format!("cannot simulate: {e}")))?;
         if !(density_kg_m3.is_finite() && density_kg_m3 > 0.0) {
@@ -103,7 +108,10 @@ impl SimObject {
             .iter()
             .map(|v| Point::new(v[0], v[1], v[2]))
             .collect();
-        let params = VHACDParameters::default();
+        let params = VHACDParameters {
+            resolution,
+            ..VHACDParameters::default()
+        };
         let shape =
             SharedShape::convex_decomposition_with_params(&vertices, &mesh.triangles, &params);
         let parts = shape.as_compound().map_or(1, |c| c.shapes().len());

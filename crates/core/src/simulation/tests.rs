@@ -119,3 +119,45 @@ fn gripper_without_force_limit_is_refused() {
         "{e}"
     );
 }
+
+/// ACRONYM's grasps are collision-free with the real Panda hand, and our boxes lie inside its
+/// collision mesh: none may start in collision. Also a probe: prints the outcomes of the first
+/// grasps under the settings in the environment (`HZ`, `LU`, `RES`, `N`; `--nocapture`).
+#[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
+#[test]
+fn acronym_probe() {
+    let dir = crate::cloud::io::tests::data("grasps/acronym");
+    let h5 = dir.join("Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5");
+    let a = crate::datasets::load_acronym_h5(&h5).unwrap();
+    let mesh = a.load_mesh(&a.mesh_path(&h5, None).unwrap()).unwrap();
+    let env = |k: &str, d: f32| std::env::var(k).map_or(d, |v| v.parse().unwrap());
+    let cfg = SimConfig {
+        friction: 1.0,
+        density_kg_m3: 150.0,
+        length_unit_m: env("LU", 0.1),
+        vhacd_resolution: env("RES", 64.0) as u32,
+        dt_s: 1.0 / env("HZ", 240.0),
+        ..SimConfig::default()
+    };
+    let g = Gripper::load("franka").unwrap();
+    let act = Actuation::from_gripper(&g, Path::new("franka")).unwrap();
+    let object =
+        SimObject::with_resolution(&mesh, cfg.density_kg_m3, cfg.vhacd_resolution).unwrap();
+    let index = MeshIndex::new(&mesh).unwrap();
+    let n = env("N", 100.0) as usize;
+    let grasps: Vec<_> = a.transforms[..n]
+        .iter()
+        .map(super::acronym::acronym_sim_grasp)
+        .collect();
+    let b = run_trials(&object, &index, &g, act, &grasps, &cfg).unwrap();
+    let mut counts = std::collections::BTreeMap::new();
+    for (r, l) in b.results.iter().zip(&a.object_in_gripper) {
+        *counts.entry((format!("{:?}", r.outcome), *l)).or_insert(0) += 1;
+    }
+    eprintln!("{cfg:?}\n{counts:?} {:.1}/s", b.trials_per_s());
+    assert!(
+        b.results.iter().all(|r| r.outcome != Outcome::Collision),
+        "{counts:?}"
+    );
+    assert_eq!(b.results.len(), n);
+}

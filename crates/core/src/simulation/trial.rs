@@ -198,12 +198,10 @@ pub fn run_trial(
         cfg.friction,
         finger_mass,
     );
-    // Objects are ~10 cm: rapier's tolerances (1 mm allowed penetration, 2 mm contact prediction
-    // at length_unit 1) scale down to 0.1 mm and 0.2 mm.
     let params = IntegrationParameters {
         dt: cfg.dt_s,
         contact_natural_frequency: cfg.contact_frequency_hz,
-        length_unit: 0.1,
+        length_unit: cfg.length_unit_m,
         ..IntegrationParameters::default()
     };
     let mut w = World {
