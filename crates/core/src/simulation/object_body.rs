@@ -29,17 +29,17 @@ pub enum SolidProblem {
     #[error(transparent)]
     Mesh(#[from] crate::mesh::MeshProblem),
     #[error(
-        "mesh is not closed: {open} edges are not shared by exactly two faces (a solid is needed \
-         for mass and inside/outside; thin shells are refused)"
+        "mesh is not closed: {open} edges are not shared by exactly two faces, more than one in a \
+         thousand (a solid is needed for mass and inside/outside; thin shells are refused)"
     )]
     NotClosed { open: usize },
     #[error("mesh encloses {volume_m3:.3e} m³, less than 1 cm³ (flat, inside out or degenerate)")]
     NoVolume { volume_m3: f64 },
 }
 
-/// Counts edges used by other than two faces (0 for a closed manifold surface). Vertices at the
-/// same position count as one: OBJ and PLY loaders may split a vertex per face.
-fn open_edges(mesh: &TriMesh) -> usize {
+/// Counts edges used by other than two faces (0 for a closed manifold surface) and all edges.
+/// Vertices at the same position count as one: OBJ and PLY loaders may split a vertex per face.
+fn open_edges(mesh: &TriMesh) -> (usize, usize) {
     let mut id: HashMap<[u32; 3], u32> = HashMap::new();
     let welded: Vec<u32> = mesh
         .vertices
@@ -56,7 +56,7 @@ fn open_edges(mesh: &TriMesh) -> usize {
             *uses.entry((a.min(b), a.max(b))).or_default() += 1;
         }
     }
-    uses.values().filter(|&&n| n != 2).count()
+    (uses.values().filter(|&&n| n != 2).count(), uses.len())
 }
 
 /// Signed enclosed volume (m³, f64 sums): positive for outward-wound closed meshes.
@@ -72,11 +72,13 @@ pub fn signed_volume(mesh: &TriMesh) -> f64 {
         .sum()
 }
 
-/// Checks the mesh is a closed, outward-wound solid of at least [`MIN_VOLUME_M3`].
+/// Checks the mesh is a closed, outward-wound solid of at least [`MIN_VOLUME_M3`]. Up to one
+/// edge in a thousand may be open or non-manifold (scanned meshes such as YCB's mustard bottle
+/// have 3 of ~25 000): the enclosed volume is then still well defined to that order.
 pub fn check_solid(mesh: &TriMesh) -> std::result::Result<f64, SolidProblem> {
     mesh.validate()?;
-    let open = open_edges(mesh);
-    if open > 0 {
+    let (open, edges) = open_edges(mesh);
+    if open * 1000 > edges {
         return Err(SolidProblem::NotClosed { open });
     }
     let volume_m3 = signed_volume(mesh);
