@@ -18,14 +18,15 @@ pub enum PatchModeArg {
     /// The thesis: the 1 024 nearest points.
     Nearest,
 }
-use anyhow::{bail, Context};
+use anyhow::Context;
 use rcvgrasp_core::cloud::inputs::InputSet;
 use rcvgrasp_core::cloud::PointCloud;
 use rcvgrasp_core::detect::explain::explain_empty;
 use rcvgrasp_core::detect::extract::ExtractMode;
 use rcvgrasp_core::detect::gripper::Gripper;
+use rcvgrasp_core::detect::options::DetectOptions;
 use rcvgrasp_core::detect::output::{graspgroup_npy, markers_ply, write_all, GraspReport};
-use rcvgrasp_core::detect::pipeline::{detect, DetectConfig, Detection, Preprocess};
+use rcvgrasp_core::detect::pipeline::Detection;
 use rcvgrasp_core::detect::sampling::Sampling;
 use rcvgrasp_core::{GraspConstraints, PatchSpec};
 use std::path::{Path, PathBuf};
@@ -133,47 +134,32 @@ pub fn load_inputs(a: &Args) -> anyhow::Result<PointCloud> {
     Ok(cloud)
 }
 
-pub fn config(a: &Args) -> anyhow::Result<DetectConfig> {
-    if !(0.0..=1.0).contains(&a.threshold) {
-        bail!("--threshold must be in [0, 1], got {}", a.threshold);
-    }
-    if !(a.voxel_mm.is_finite() && a.voxel_mm >= 0.0) {
-        bail!("--voxel-mm must be ≥ 0, got {}", a.voxel_mm);
-    }
-    let crop = match &a.crop {
-        Some(v) if v.len() == 6 => {
-            if v[0] >= v[3] || v[1] >= v[4] || v[2] >= v[5] {
-                bail!("--crop needs x0<x1, y0<y1, z0<z1, got {v:?}");
-            }
-            Some(([v[0], v[1], v[2]], [v[3], v[4], v[5]]))
-        }
-        Some(v) => bail!("--crop needs 6 numbers, got {}", v.len()),
-        None => None,
-    };
-    Ok(DetectConfig {
-        preprocess: Preprocess {
-            voxel: (a.voxel_mm > 0.0).then_some(a.voxel_mm / 1000.0),
-            outliers: (!a.keep_outliers).then_some((16, 2.5)),
-            crop,
-            remove_plane: a.remove_plane_mm.map(|d| d / 1000.0),
-            ..Default::default()
-        },
+/// The detection options of `a` as the library checks them.
+pub fn options(a: &Args) -> DetectOptions {
+    DetectOptions {
         samples: a.samples,
         sampling: match a.sampling {
             SamplingArg::Fps => Sampling::Farthest,
             SamplingArg::Uniform => Sampling::Uniform,
         },
         seed: a.seed,
-        extract: match a.patch_mode {
+        patch_mode: match a.patch_mode {
             PatchModeArg::Extent => ExtractMode::Extent,
             PatchModeArg::Nearest => ExtractMode::Nearest,
         },
         threshold: a.threshold,
-        top_k: a.top,
+        top: a.top,
         pairing: a.pairing.into(),
         all_pairs: a.all_pairs,
-        ..Default::default()
-    })
+        voxel_mm: a.voxel_mm,
+        keep_outliers: a.keep_outliers,
+        // clap takes exactly six numbers (`num_args = 6`).
+        crop: a
+            .crop
+            .as_ref()
+            .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]),
+        remove_plane_mm: a.remove_plane_mm,
+    }
 }
 
 fn print_table(d: &Detection) {
@@ -229,22 +215,24 @@ pub fn picture(d: &Detection, gripper: &Gripper, path: &Path) -> anyhow::Result<
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let gripper = Gripper::load(&a.gripper)?;
-    let cfg = config(&a)?;
+    let opts = options(&a);
+    opts.config()?;
     let scorer = a
         .scorer
         .build(PatchSpec::default(), GraspConstraints::default())?;
-    let spec = scorer.patch_spec();
     let cloud = load_inputs(&a)?;
-    let d = detect(cloud, &spec, &gripper, scorer.as_ref(), &cfg).with_context(|| {
-        format!(
-            "detection on {}",
-            a.inputs
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    })?;
+    let d = opts
+        .run(cloud, &gripper, scorer.as_ref())
+        .with_context(|| {
+            format!(
+                "detection on {}",
+                a.inputs
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })?;
     print_table(&d);
     if d.grasps.is_empty() {
         if let Some(why) = explain_empty(&d.stats) {

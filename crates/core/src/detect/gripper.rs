@@ -28,7 +28,23 @@ const PRESETS: [(&str, &str); 3] = [
     ),
 ];
 
+/// The preset names, in the order the docs list them.
+pub const PRESET_NAMES: [&str; 3] = ["piper", "franka", "robotiq-2f85"];
+
 impl Gripper {
+    /// A preset by name, or `None` when `name` is not one (never reads a file).
+    pub fn preset(name: &str) -> Option<Self> {
+        PRESETS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(n, text)| Self::parse(text, Path::new(n)).expect("the presets are valid"))
+    }
+
+    /// Checks dimensions built in code (a file's are checked by [`Gripper::parse`]).
+    pub fn check(&self) -> Result<()> {
+        self.validate().map_err(CoreError::Config)
+    }
+
     /// A preset name (`piper`, `franka`, `robotiq-2f85`) or a path to a TOML file.
     pub fn load(name_or_path: &str) -> Result<Self> {
         if let Some((_, text)) = PRESETS.iter().find(|(n, _)| *n == name_or_path) {
@@ -88,7 +104,10 @@ mod tests {
     fn presets_load() {
         for (n, _) in PRESETS {
             assert_eq!(Gripper::load(n).unwrap().name, n);
+            assert_eq!(Gripper::preset(n), Some(Gripper::load(n).unwrap()));
         }
+        assert_eq!(PRESET_NAMES, PRESETS.map(|(n, _)| n));
+        assert!(Gripper::preset("grippers/piper.toml").is_none());
         assert_eq!(Gripper::load("piper").unwrap().max_opening_m, 0.08);
     }
 

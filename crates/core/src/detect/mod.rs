@@ -4,6 +4,7 @@ pub mod explain;
 pub mod extract;
 pub mod gripper;
 pub mod nms;
+pub mod options;
 pub mod output;
 pub mod pairing;
 pub mod pipeline;

@@ -57,10 +57,13 @@ impl<'a> GraspReport<'a> {
     }
 }
 
-/// GraspGroup rows (graspnetAPI): score, width, height, depth, rotation (9, row-major),
-/// translation (3), object id (−1), as an `N×17` float32 `.npy`.
-pub fn graspgroup_npy(grasps: &[Grasp], gripper: &Gripper) -> Result<Vec<u8>> {
-    let mut rows = Vec::with_capacity(grasps.len() * 17);
+/// Columns of a GraspGroup row.
+pub const GRASPGROUP_COLUMNS: usize = 17;
+
+/// GraspGroup rows (graspnetAPI), `N×17` row-major: score, width, height, depth, rotation (9,
+/// row-major), translation (3), object id (−1).
+pub fn graspgroup_rows(grasps: &[Grasp], gripper: &Gripper) -> Vec<f32> {
+    let mut rows = Vec::with_capacity(grasps.len() * GRASPGROUP_COLUMNS);
     for g in grasps {
         rows.extend([
             g.score,
@@ -72,7 +75,13 @@ pub fn graspgroup_npy(grasps: &[Grasp], gripper: &Gripper) -> Result<Vec<u8>> {
         rows.extend(g.position);
         rows.push(-1.0);
     }
-    Ok(encode_npy_f32(&[grasps.len(), 17], &rows))
+    rows
+}
+
+/// [`graspgroup_rows`] as an `N×17` float32 `.npy`.
+pub fn graspgroup_npy(grasps: &[Grasp], gripper: &Gripper) -> Result<Vec<u8>> {
+    let rows = graspgroup_rows(grasps, gripper);
+    Ok(encode_npy_f32(&[grasps.len(), GRASPGROUP_COLUMNS], &rows))
 }
 
 /// Red (score 0.5) to green (score 1).

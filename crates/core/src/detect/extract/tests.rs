@@ -175,7 +175,9 @@ fn thin_wall_patch_is_its_own_face_only() {
         [0.0, 0.0, 1.0],
         0.05e-3,
     );
-    let bottom = ex.extract(&c, &index, nearest_index(&c, [0.0, 0.0, -wall])).unwrap();
+    let bottom = ex
+        .extract(&c, &index, nearest_index(&c, [0.0, 0.0, -wall]))
+        .unwrap();
     assert!(bottom.xyz().all(|q| (q[2] + wall).abs() < 0.05e-3));
 }
 
