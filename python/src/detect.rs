@@ -1,0 +1,142 @@
+//! `rcvgrasp.detect`: arrays in, the `detect --out` JSON and the GraspGroup rows out, through the
+//! library's one detection call ([`DetectOptions::run`]) with the GIL released.
+use crate::arrays;
+use crate::errors;
+use crate::gripper::PyGripper;
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use rcvgrasp_core::cloud::PointCloud;
+use rcvgrasp_core::detect::options::{parse, DetectOptions};
+use rcvgrasp_core::detect::output::{graspgroup_rows, GraspReport};
+use rcvgrasp_core::scorer::{AnalyticScorer, PairScorer};
+use rcvgrasp_core::{GraspConstraints, PatchSpec};
+use rcvgrasp_model::{LearnedScorer, ShippedModel};
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+/// The built-in models, decoded once per process (a detection then costs no weight loading).
+fn shipped(model: &str) -> PyResult<&'static LearnedScorer> {
+    static MECHANICS: OnceLock<LearnedScorer> = OnceLock::new();
+    static THESIS: OnceLock<LearnedScorer> = OnceLock::new();
+    let (cell, which) = match model {
+        "mechanics" => (&MECHANICS, ShippedModel::Mechanics),
+        "thesis" => (&THESIS, ShippedModel::Thesis),
+        other => {
+            return Err(errors::value(format!(
+                "unknown model `{other}` (mechanics, thesis)"
+            )))
+        }
+    };
+    if let Some(s) = cell.get() {
+        return Ok(s);
+    }
+    let s = LearnedScorer::shipped(which).map_err(errors::model)?;
+    Ok(cell.get_or_init(|| s))
+}
+
+/// The scorer a detection uses, borrowed when built in.
+enum Scorer {
+    Shipped(&'static LearnedScorer),
+    Owned(Box<dyn PairScorer + Send>),
+}
+
+impl Scorer {
+    /// As `detect --scorer KIND [--model M] [--weights FILE]` builds it.
+    fn new(kind: &str, model: &str, weights: Option<PathBuf>) -> PyResult<Self> {
+        match (kind, weights) {
+            ("model", None) => Ok(Scorer::Shipped(shipped(model)?)),
+            ("model", Some(path)) => Ok(Scorer::Owned(Box::new(
+                LearnedScorer::load(&path).map_err(errors::model)?,
+            ))),
+            ("analytic", _) => Ok(Scorer::Owned(Box::new(AnalyticScorer::new(
+                PatchSpec::default(),
+                GraspConstraints::default(),
+            )))),
+            (other, _) => Err(errors::value(format!(
+                "unknown scorer `{other}` (model, analytic)"
+            ))),
+        }
+    }
+
+    fn get(&self) -> &dyn PairScorer {
+        match self {
+            Scorer::Shipped(s) => *s,
+            Scorer::Owned(s) => s.as_ref(),
+        }
+    }
+}
+
+/// Runs detection; returns the JSON document (`detect --out`'s schema) and the `K×17`
+/// GraspGroup rows as float32 bytes.
+#[pyfunction]
+#[pyo3(signature = (points, normals, viewpoints, gripper, *, scorer, model, weights, samples, seed, threshold, top, pairing, sampling, patch_mode, all_pairs, voxel_mm, keep_outliers, crop, remove_plane_mm, frame, inputs))]
+#[allow(clippy::too_many_arguments)] // one argument per keyword of `rcvgrasp.detect`
+pub fn detect(
+    py: Python<'_>,
+    points: &[u8],
+    normals: Option<&[u8]>,
+    viewpoints: &[u8],
+    gripper: &PyGripper,
+    scorer: &str,
+    model: &str,
+    weights: Option<PathBuf>,
+    samples: usize,
+    seed: u64,
+    threshold: f32,
+    top: usize,
+    pairing: &str,
+    sampling: &str,
+    patch_mode: &str,
+    all_pairs: bool,
+    voxel_mm: f32,
+    keep_outliers: bool,
+    crop: Option<[f32; 6]>,
+    remove_plane_mm: Option<f32>,
+    frame: String,
+    inputs: Vec<String>,
+) -> PyResult<(String, Py<PyBytes>)> {
+    let opts = DetectOptions {
+        samples,
+        sampling: parse::sampling(sampling).map_err(errors::core)?,
+        seed,
+        patch_mode: parse::patch_mode(patch_mode).map_err(errors::core)?,
+        threshold,
+        top,
+        pairing: parse::pairing(pairing).map_err(errors::core)?,
+        all_pairs,
+        voxel_mm,
+        keep_outliers,
+        crop,
+        remove_plane_mm,
+    };
+    opts.config().map_err(errors::core)?;
+    let points = arrays::rows(points, "points")?;
+    let cloud = PointCloud {
+        normals: normals
+            .map(|n| arrays::normals(n, points.len()))
+            .transpose()?,
+        viewpoints: arrays::viewpoints(viewpoints)?,
+        points,
+    };
+    let scorer = Scorer::new(scorer, model, weights)?;
+    let gripper = &gripper.0;
+    let (json, rows) = py
+        .allow_threads(|| -> rcvgrasp_core::Result<_> {
+            let s = scorer.get();
+            let d = opts.run(cloud, gripper, s)?;
+            let report = GraspReport::new(
+                frame,
+                inputs,
+                s.name().to_string(),
+                gripper,
+                &d.grasps,
+                &d.stats,
+            );
+            let json = serde_json::to_string_pretty(&report)
+                .expect("the report is plain data, it always serialises");
+            Ok((json, graspgroup_rows(&d.grasps, gripper)))
+        })
+        .map_err(errors::core)?;
+    let rows: Vec<u8> = rows.iter().flat_map(|v| v.to_ne_bytes()).collect();
+    Ok((json, PyBytes::new(py, &rows).unbind()))
+}
