@@ -38,6 +38,8 @@ enum Command {
     Render(commands::render::Args),
     /// Object-level evaluation on meshes: thesis protocol, physical validity, baselines, ACRONYM.
     EvalObjects(commands::eval_objects::Args),
+    /// Serve detection over HTTP/JSON (POST /detect, GET /health); the model is loaded once.
+    Serve(commands::serve::Args),
 }
 
 fn main() {
@@ -50,6 +52,7 @@ fn main() {
         Command::Render(a) => commands::render::run(a),
         Command::EvalObjects(a) => commands::eval_objects::run(a),
         Command::PlotTraining(a) => commands::plot_training::run(a),
+        Command::Serve(a) => commands::serve::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

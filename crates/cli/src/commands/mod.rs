@@ -4,6 +4,7 @@ pub mod eval;
 pub mod eval_objects;
 pub mod plot_training;
 pub mod render;
+pub mod serve;
 pub mod synth;
 pub mod train;
 
@@ -157,7 +158,7 @@ impl ScorerArgs {
         &self,
         spec: PatchSpec,
         constraints: GraspConstraints,
-    ) -> anyhow::Result<Box<dyn PairScorer>> {
+    ) -> anyhow::Result<Box<dyn PairScorer + Send>> {
         Ok(match self.scorer {
             ScorerKind::Analytic => Box::new(AnalyticScorer::new(spec, constraints)),
             ScorerKind::Model => Box::new(self.model.load()?),
