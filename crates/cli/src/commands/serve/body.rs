@@ -63,9 +63,16 @@ pub fn format(content_type: Option<&str>, body: &[u8]) -> Result<Format, ApiErro
         "application/x-pcd" | "application/pcd" => Ok(Format::Pcd),
         "application/json" => Ok(Format::Json),
         "" | "application/octet-stream" | "text/plain" => sniff(body),
-        other => Err(ApiError::unsupported(format!(
-            "unsupported content type `{other}`: send {TYPES}"
-        ))),
+        other => {
+            let hint = if other == "application/x-www-form-urlencoded" {
+                " (curl's --data-binary sets it: add -H 'Content-Type: application/x-ply' or the like)"
+            } else {
+                ""
+            };
+            Err(ApiError::unsupported(format!(
+                "unsupported content type `{other}`{hint}: send {TYPES}"
+            )))
+        }
     }
 }
 
@@ -166,6 +173,8 @@ mod tests {
         );
         assert_eq!(format(None, b"  {\"points\": []}").unwrap(), Format::Json);
         assert_eq!(format(Some("image/png"), b"ply").unwrap_err().status, 415);
+        let curl = format(Some("application/x-www-form-urlencoded"), b"ply").unwrap_err();
+        assert!(curl.message.contains("-H 'Content-Type"), "{}", curl.message);
         assert_eq!(format(None, b"GIF89a").unwrap_err().status, 415);
         assert_eq!(format(None, b"").unwrap_err().status, 400);
     }
