@@ -174,7 +174,11 @@ mod tests {
         assert_eq!(format(None, b"  {\"points\": []}").unwrap(), Format::Json);
         assert_eq!(format(Some("image/png"), b"ply").unwrap_err().status, 415);
         let curl = format(Some("application/x-www-form-urlencoded"), b"ply").unwrap_err();
-        assert!(curl.message.contains("-H 'Content-Type"), "{}", curl.message);
+        assert!(
+            curl.message.contains("-H 'Content-Type"),
+            "{}",
+            curl.message
+        );
         assert_eq!(format(None, b"GIF89a").unwrap_err().status, 415);
         assert_eq!(format(None, b"").unwrap_err().status, 400);
     }
