@@ -5,7 +5,7 @@ use rcvgrasp_core::geometry::P3;
 
 /// Rows of three float32 in `bytes`; `what` names the array in errors.
 pub fn rows(bytes: &[u8], what: &str) -> PyResult<Vec<P3>> {
-    if bytes.len() % 12 != 0 {
+    if !bytes.len().is_multiple_of(12) {
         return Err(value(format!(
             "{what}: {} bytes are not whole rows of three float32",
             bytes.len()

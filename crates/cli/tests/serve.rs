@@ -79,6 +79,9 @@ fn answers_detects_document_for_each_body_format() {
     assert!(log.contains("detect ") && log.contains(" ms"), "{log}");
 }
 
+/// Path and query, content type, body, expected status, part of the expected message.
+type Case = (&'static str, Option<&'static str>, Vec<u8>, u16, &'static str);
+
 #[test]
 fn bad_requests_are_4xx_with_a_message_and_the_server_keeps_serving() {
     let server = Server::start(&["--max-body-mb", "1"]);
@@ -86,7 +89,7 @@ fn bad_requests_are_4xx_with_a_message_and_the_server_keeps_serving() {
     let mut nan = demo_points()[..2000].to_vec();
     nan[17][1] = f32::NAN;
     let small = npy(&demo_points()[..20_000]);
-    let cases: Vec<(&str, Option<&str>, Vec<u8>, u16, &str)> = vec![
+    let cases: Vec<Case> = vec![
         (
             "/detect",
             Some("image/png"),
