@@ -42,6 +42,8 @@ enum Command {
     EvalObjects(commands::eval_objects::Args),
     /// Simulated grasp execution (rapier3d): close, lift and shake each grasp on the true mesh.
     Simulate(commands::simulate::Args),
+    /// Serve detection over HTTP/JSON (POST /detect, GET /health); the model is loaded once.
+    Serve(commands::serve::Args),
 }
 
 fn main() {
@@ -55,6 +57,7 @@ fn main() {
         Command::EvalObjects(a) => commands::eval_objects::run(a),
         Command::PlotTraining(a) => commands::plot_training::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
+        Command::Serve(a) => commands::serve::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -6,6 +6,7 @@ pub mod eval_single_view;
 pub mod plot_training;
 pub mod render;
 pub mod simulate;
+pub mod serve;
 pub mod synth;
 pub mod train;
 
@@ -159,7 +160,7 @@ impl ScorerArgs {
         &self,
         spec: PatchSpec,
         constraints: GraspConstraints,
-    ) -> anyhow::Result<Box<dyn PairScorer>> {
+    ) -> anyhow::Result<Box<dyn PairScorer + Send>> {
         Ok(match self.scorer {
             ScorerKind::Analytic => Box::new(AnalyticScorer::new(spec, constraints)),
             ScorerKind::Model => Box::new(self.model.load()?),

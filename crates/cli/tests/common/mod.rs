@@ -1,2 +1,4 @@
 //! Helpers shared by the integration tests.
+#![allow(dead_code)] // each test file uses part of them
 pub mod chromium;
+pub mod server;

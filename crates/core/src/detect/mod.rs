@@ -6,6 +6,7 @@ pub mod gripper;
 pub mod nms;
 pub mod obstacles;
 pub mod occlusion;
+pub mod options;
 pub mod output;
 pub mod pairing;
 pub mod pipeline;
