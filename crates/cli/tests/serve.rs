@@ -80,7 +80,13 @@ fn answers_detects_document_for_each_body_format() {
 }
 
 /// Path and query, content type, body, expected status, part of the expected message.
-type Case = (&'static str, Option<&'static str>, Vec<u8>, u16, &'static str);
+type Case = (
+    &'static str,
+    Option<&'static str>,
+    Vec<u8>,
+    u16,
+    &'static str,
+);
 
 #[test]
 fn bad_requests_are_4xx_with_a_message_and_the_server_keeps_serving() {

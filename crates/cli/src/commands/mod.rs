@@ -5,8 +5,8 @@ pub mod eval_objects;
 pub mod eval_single_view;
 pub mod plot_training;
 pub mod render;
-pub mod simulate;
 pub mod serve;
+pub mod simulate;
 pub mod synth;
 pub mod train;
 
