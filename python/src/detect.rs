@@ -108,6 +108,8 @@ pub fn detect(
         keep_outliers,
         crop,
         remove_plane_mm,
+        // One viewpoint → the single-view path, as in the CLI (`--views auto`).
+        ..DetectOptions::default()
     };
     opts.config().map_err(errors::core)?;
     let points = arrays::rows(points, "points")?;

@@ -335,6 +335,9 @@ mod tests {
             approach: [0.0, 0.0, -1.0],
             contacts: [[-0.03, 0.0, 0.02], [0.03, 0.0, 0.02]],
             contact_normals: [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]],
+            contacts_observed: [true; 2],
+            cluster: None,
+            gripper_unobserved_fraction: None,
         };
         (pts, g)
     }

@@ -86,6 +86,9 @@ fn cube_grasps() -> Vec<Grasp> {
                 approach: [0.0, 0.0, -1.0],
                 contacts: [[-0.03, y, 0.02], [0.03, y, 0.02]],
                 contact_normals: [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]],
+                contacts_observed: [true; 2],
+                cluster: None,
+                gripper_unobserved_fraction: None,
             }
         })
         .collect()

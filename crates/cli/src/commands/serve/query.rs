@@ -94,6 +94,8 @@ impl Params {
             keep_outliers: self.keep_outliers.unwrap_or(d.keep_outliers),
             crop,
             remove_plane_mm: self.remove_plane_mm,
+            views: d.views,
+            completion: d.completion,
         };
         detect.config().map_err(bad)?;
         let mesh_samples = self.mesh_samples.unwrap_or(100_000);
