@@ -16,7 +16,9 @@ class Gripper:
 
     def __init__(self, *, name: str, min_opening_m: float, max_opening_m: float,
                  finger_width_m: float, finger_thickness_m: float, finger_depth_m: float,
-                 palm_depth_m: float, palm_width_m: float) -> None: ...
+                 palm_depth_m: float, palm_width_m: float,
+                 finger_force_limit_n: float | None = None,
+                 closing_speed_m_s: float | None = None) -> None: ...
     @staticmethod
     def preset(name: str) -> "Gripper": ...
     @staticmethod

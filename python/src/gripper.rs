@@ -14,8 +14,8 @@ pub struct PyGripper(pub Gripper);
 impl PyGripper {
     /// Dimensions in metres, checked (each in (0, 1) m; min_opening_m below max_opening_m).
     #[new]
-    #[pyo3(signature = (*, name, min_opening_m, max_opening_m, finger_width_m, finger_thickness_m, finger_depth_m, palm_depth_m, palm_width_m))]
-    #[allow(clippy::too_many_arguments)] // the gripper file's seven keys and a name
+    #[pyo3(signature = (*, name, min_opening_m, max_opening_m, finger_width_m, finger_thickness_m, finger_depth_m, palm_depth_m, palm_width_m, finger_force_limit_n=None, closing_speed_m_s=None))]
+    #[allow(clippy::too_many_arguments)] // the gripper file's keys and a name
     fn new(
         name: String,
         min_opening_m: f32,
@@ -25,6 +25,8 @@ impl PyGripper {
         finger_depth_m: f32,
         palm_depth_m: f32,
         palm_width_m: f32,
+        finger_force_limit_n: Option<f32>,
+        closing_speed_m_s: Option<f32>,
     ) -> PyResult<Self> {
         let g = Gripper {
             name,
@@ -35,6 +37,8 @@ impl PyGripper {
             finger_depth_m,
             palm_depth_m,
             palm_width_m,
+            finger_force_limit_n,
+            closing_speed_m_s,
         };
         g.check().map_err(errors::core)?;
         Ok(Self(g))

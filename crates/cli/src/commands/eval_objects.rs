@@ -11,9 +11,9 @@ use anyhow::{bail, Context};
 use rcvgrasp_core::cloud::io::{load_mesh, load_mesh_with_warnings, Units};
 use rcvgrasp_core::datasets::load_acronym_npy;
 use rcvgrasp_core::detect::gripper::Gripper;
-use rcvgrasp_core::detect::pairing::Pairing;
 use rcvgrasp_core::geometry::P3;
 use rcvgrasp_core::mesh::TriMesh;
+use rcvgrasp_core::object_eval::protocol_notes::protocol_notes;
 use rcvgrasp_core::object_eval::summary::{ObjectReport, REPORT_SCHEMA};
 use rcvgrasp_core::object_eval::{
     acronym_patches, agreement, evaluate_method, means, mu_key, AcronymAgreement, EvalReport,
@@ -127,40 +127,6 @@ fn picture_view(mesh: &TriMesh) -> (P3, P3) {
         v
     };
     (axis(order[0], -1.0), axis(order[2], 1.0))
-}
-
-fn pairing_note(p: Pairing) -> &'static str {
-    match p {
-        Pairing::ClosingLine => "pairs `closing-line`: each contact with the surfaces its closing line (inward patch normal; 2.5 mm cylinder widening into a 19.3° cone, the training labels' friction cone) crosses within the gripper's opening whose normal opposes it within 45°, a patch cut at each",
-        Pairing::AllSamples => "pairs `all-samples`: all ordered pairs of the sampled contacts within the gripper's opening scored (the thesis)",
-        Pairing::Both => "pairs `both`: the ordered pairs of the sampled contacts within the gripper's opening (the thesis) and each contact with its closing-line partners (inward patch normal; 2.5 mm cylinder widening into a 19.3° cone; partner normal opposing within 45°)",
-    }
-}
-
-/// The protocol's definitions, written into both reports.
-fn protocol_notes(
-    cfg: &ProtocolConfig,
-    mesh_points: usize,
-    sensor: &SensorSetup,
-    gripper: &Gripper,
-) -> Vec<String> {
-    let n = &sensor.noise;
-    vec![
-        format!(
-            "Protocol per cloud: {} contact centres (farthest-point sampling), a 20 mm Extent patch at each, {}, threshold {}, NMS (METHOD §5, β = 0.5), top {} collision-free grasps for gripper `{}` ({:.0}–{:.0} mm), the jaws opened to clear every cloud point under the pads (+ 3 mm).",
-            cfg.detect.samples, pairing_note(cfg.detect.pairing), cfg.detect.threshold, cfg.detect.top_k, gripper.name, gripper.min_opening_m * 1e3, gripper.max_opening_m * 1e3
-        ),
-        format!("Clouds: `mesh` = {mesh_points} area-uniform mesh samples with the mesh's outward normals; `rendered` = two opposing ray-cast depth views ({}×{}, f = {} px, {:.2} m away, 15° up), noise σ(z) = {:.1} mm + {:.1} mm/m²·z², dropout beyond {}° incidence, {} mm quantisation, fused in the mesh frame; its normals are estimated by `detect` (PCA, k = 30) and oriented toward the viewpoints.",
-            sensor.width, sensor.height, sensor.fx, sensor.distance, n.sigma * 1e3, n.sigma_quadratic * 1e3, n.grazing_dropout_deg, n.quantisation.map_or(0.0, |q| q * 1e3)),
-        "Both clouds go through `detect`'s preprocessing (1 mm voxels, statistical outlier removal).".into(),
-        "fraction graspable = pairs scored > 0.5 / pairs scored (thesis ≈ 1.2 %). after NMS = graspable candidates kept by NMS (the thesis' 'kept').".into(),
-        "Analytic validity = share of the NMS survivors (antipodal: of its pairs) meeting METHOD §1 (20–80 mm, ≤ 8°, lateral ≤ 10 mm) plus outwardness, measured at the patch centres with the mesh-true outward normals (mean normal of the mesh samples within 3 mm of the nearest of 100 000 samples: scanned facets scatter by degrees); the column `cloud n` uses the patch-plane normals estimated from the cloud instead.".into(),
-        "Physical validity of each returned grasp on the true mesh: the closing line through the grasp centre along the closing axis is cast from jaws opened to the maximum; the real contacts' opening must be within the gripper's range, the gripper boxes at the detected pose and opening must not touch the mesh, and the real contacts must be force-closed (two point contacts with Coulomb friction: the contact line inside both friction cones of half-angle atan μ; no torsional friction).".into(),
-        "P@k = valid grasps among the first k returned, divided by k: a method returning fewer than k grasps is charged for the missing ones.".into(),
-        format!("Coverage = fraction of the object's graspable surface within {:.0} mm of a contact of the returned grasps. Graspable surface = those of {} mesh samples that are a contact of a force-closed (μ = {}) antipodal pair within the gripper's range whose jaws really touch there (`antipodal_candidates` with the mesh check, every sample a seed). `coverage_valid` (JSON) counts only the real contacts of grasps valid at μ = 0.5.",
-            cfg.coverage_radius * 1e3, cfg.graspable_samples, cfg.antipodal_mu),
-        format!("Baselines: `analytic` = the thesis' rule-based scorer in the same pipeline; `antipodal` = the classic sampler ({} seeds on the preprocessed cloud, cone atan {}, best partner per seed, no mesh) → poses collision-free against the cloud → best {} by antipodal score.", cfg.detect.samples, cfg.antipodal_mu, cfg.detect.top_k),
-    ]
 }
 
 /// `path` as the reports record it: relative to the `--meshes` folder it was found under (not

@@ -12,6 +12,7 @@ pub mod markdown;
 pub mod physical;
 pub mod precision;
 pub mod protocol;
+pub mod protocol_notes;
 pub mod recording;
 pub mod single_view;
 pub mod summary;
