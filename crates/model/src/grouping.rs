@@ -163,6 +163,20 @@ pub struct PrepareScratch {
     nn: Vec<u32>,
 }
 
+impl PrepareScratch {
+    /// `pts` as coordinate columns, the layout the vectorised FPS and kNN read.
+    fn set_columns(&mut self, pts: &[P3]) {
+        self.xs.clear();
+        self.ys.clear();
+        self.zs.clear();
+        for p in pts {
+            self.xs.push(p[0]);
+            self.ys.push(p[1]);
+            self.zs.push(p[2]);
+        }
+    }
+}
+
 /// Canonicalises and groups one patch. Coordinates must be finite (`LearnedScorer::prepare`
 /// refuses others); non-finite ones give a meaningless grouping, not a panic.
 pub fn prepare(patch: &Patch, spec: &PatchSpec, cfg: &NetConfig) -> Prepared {
@@ -177,14 +191,7 @@ pub fn prepare_with(
     s: &mut PrepareScratch,
 ) -> Prepared {
     let (centre, n, xyz, normals) = local_frame(patch, spec);
-    s.xs.clear();
-    s.ys.clear();
-    s.zs.clear();
-    for p in &xyz {
-        s.xs.push(p[0]);
-        s.ys.push(p[1]);
-        s.zs.push(p[2]);
-    }
+    s.set_columns(&xyz);
     farthest_points_into(&s.xs, &s.ys, &s.zs, cfg.s1, &mut s.dist, &mut s.picks);
     let c1xyz: Vec<P3> = s.picks.iter().map(|&i| xyz[i]).collect();
     let mut sa1 = Vec::with_capacity(cfg.s1 * cfg.k1 * SA1_IN);
@@ -202,14 +209,7 @@ pub fn prepare_with(
             sa1.extend_from_slice(&[p[0] - c[0], p[1] - c[1], p[2] - c[2], q[0], q[1], q[2]]);
         }
     }
-    s.xs.clear();
-    s.ys.clear();
-    s.zs.clear();
-    for p in &c1xyz {
-        s.xs.push(p[0]);
-        s.ys.push(p[1]);
-        s.zs.push(p[2]);
-    }
+    s.set_columns(&c1xyz);
     farthest_points_into(&s.xs, &s.ys, &s.zs, cfg.s2, &mut s.dist, &mut s.picks);
     let mut sa2_idx = Vec::with_capacity(cfg.s2 * cfg.k2);
     let mut sa2_rel = Vec::with_capacity(cfg.s2 * cfg.k2 * 3);
