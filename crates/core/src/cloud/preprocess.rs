@@ -5,12 +5,15 @@
 //!
 //! Points with a non-finite coordinate are ignored by every function here (and dropped from the
 //! clouds they return; [`estimate_normals`] gives them a zero normal).
-use std::collections::HashMap;
+use std::sync::OnceLock;
+
+use rustc_hash::FxHashMap;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use super::grid::UniformGrid;
 use super::index::CloudIndex;
 use super::PointCloud;
 use crate::geometry::{cross, dot, norm, normalize, oriented_toward, pca, scale, sub, P3};
@@ -51,7 +54,7 @@ pub fn voxel_downsample(cloud: &PointCloud, voxel: f32) -> PointCloud {
         .normals
         .as_ref()
         .filter(|n| n.len() == cloud.points.len());
-    let mut slot: HashMap<[i64; 3], usize> = HashMap::new();
+    let mut slot: FxHashMap<[i64; 3], usize> = FxHashMap::default();
     let mut acc: Vec<([f64; 3], [f64; 3], usize)> = Vec::new();
     for i in finite {
         let p = cloud.points[i];
@@ -90,6 +93,11 @@ pub fn voxel_downsample(cloud: &PointCloud, voxel: f32) -> PointCloud {
 /// Removes points whose mean distance to their `k` nearest neighbours exceeds
 /// `mean + std_ratio · std` of that statistic over the cloud (PCL's StatisticalOutlierRemoval).
 /// With `k == 0` or fewer than 2 finite points, the finite points are returned unchanged.
+///
+/// The neighbours come from a [`UniformGrid`] fitted to the cloud's density (exact, and about
+/// five times faster than a kd-tree query per point, `benches/preprocess.rs`); the few points
+/// whose neighbours lie beyond one cell (isolated points, the outliers themselves) ask a kd-tree,
+/// built only when one is needed.
 pub fn remove_statistical_outliers(cloud: &PointCloud, k: usize, std_ratio: f32) -> PointCloud {
     let finite: Vec<usize> = (0..cloud.points.len())
         .filter(|&i| is_finite3(&cloud.points[i]))
@@ -97,21 +105,28 @@ pub fn remove_statistical_outliers(cloud: &PointCloud, k: usize, std_ratio: f32)
     if k == 0 || finite.len() < 2 || !std_ratio.is_finite() {
         return subset(cloud, &finite);
     }
-    let knn = CloudIndex::new(&cloud.points);
+    let points = &cloud.points;
+    let grid = UniformGrid::fitted(points, volume_spacing(points, &finite));
+    let (near, exact) = grid.nearest_distances_all(points, k);
+    let tree: OnceLock<CloudIndex> = OnceLock::new();
     let mean_d: Vec<f64> = finite
         .par_iter()
         .map(|&i| {
-            let nb = knn.nearest_with_distances(&cloud.points[i], k + 1);
-            let ds: Vec<f64> = nb
-                .iter()
-                .filter(|(j, _)| *j != i)
-                .take(k)
-                .map(|(_, d2)| (*d2 as f64).sqrt())
-                .collect();
+            let ds: Vec<f32> = if exact[i] {
+                near[i * k..(i + 1) * k].to_vec()
+            } else {
+                let tree = tree.get_or_init(|| CloudIndex::new(points));
+                tree.nearest_with_distances(&points[i], k + 1)
+                    .into_iter()
+                    .filter(|(j, _)| *j != i)
+                    .take(k)
+                    .map(|(_, d2)| d2)
+                    .collect()
+            };
             if ds.is_empty() {
                 0.0
             } else {
-                ds.iter().sum::<f64>() / ds.len() as f64
+                ds.iter().map(|&d2| (d2 as f64).sqrt()).sum::<f64>() / ds.len() as f64
             }
         })
         .collect();
@@ -126,6 +141,22 @@ pub fn remove_statistical_outliers(cloud: &PointCloud, k: usize, std_ratio: f32)
         .map(|(&i, _)| i)
         .collect();
     subset(cloud, &keep)
+}
+
+/// The spacing the points would have if they filled their bounding box evenly: a first guess for
+/// a grid edge (a surface scan is denser than that on its surface, which [`UniformGrid::fitted`]
+/// corrects).
+fn volume_spacing(points: &[P3], which: &[usize]) -> f32 {
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for &i in which {
+        for k in 0..3 {
+            lo[k] = lo[k].min(points[i][k]);
+            hi[k] = hi[k].max(points[i][k]);
+        }
+    }
+    let extent = sub(hi, lo).map(|v| v.max(1e-4));
+    let volume = extent[0] * extent[1] * extent[2];
+    (volume / which.len() as f32).cbrt().max(1e-5)
 }
 
 /// Estimates unit normals by PCA over each point's `k` nearest neighbours (itself included;
@@ -369,6 +400,62 @@ mod tests {
                 .len(),
             1
         );
+    }
+
+    /// The statistic by one kd-tree query per point: what [`remove_statistical_outliers`] computed
+    /// before the grid, kept as its reference.
+    fn reference_outliers(cloud: &PointCloud, k: usize, std_ratio: f32) -> Vec<P3> {
+        let knn = CloudIndex::new(&cloud.points);
+        let mean_d: Vec<f64> = (0..cloud.points.len())
+            .map(|i| {
+                let nb = knn.nearest_with_distances(&cloud.points[i], k + 1);
+                let ds: Vec<f64> = nb
+                    .iter()
+                    .filter(|(j, _)| *j != i)
+                    .take(k)
+                    .map(|(_, d2)| (*d2 as f64).sqrt())
+                    .collect();
+                ds.iter().sum::<f64>() / ds.len() as f64
+            })
+            .collect();
+        let n = mean_d.len() as f64;
+        let mu = mean_d.iter().sum::<f64>() / n;
+        let var = mean_d.iter().map(|d| (d - mu) * (d - mu)).sum::<f64>() / (n - 1.0);
+        let limit = mu + std_ratio as f64 * var.sqrt();
+        (0..cloud.points.len())
+            .filter(|&i| mean_d[i] <= limit)
+            .map(|i| cloud.points[i])
+            .collect()
+    }
+
+    /// The grid-based outlier removal keeps exactly the points the kd-tree reference keeps, on
+    /// real scans (as `detect` preprocesses them: 1 mm voxels, then k = 16, ratio 2.5) and on a
+    /// sheet with far outliers.
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
+    #[test]
+    fn grid_outlier_removal_equals_the_kd_tree_reference() {
+        let mut clouds: Vec<(String, PointCloud)> = [
+            "scenes/gpd/table_mug.pcd",
+            "scenes/gpd/krylon.pcd",
+            "scenes/graspnet6dof_mustard/object_pc.npy",
+            "meshes/ycb/003_cracker_box.ply",
+        ]
+        .iter()
+        .map(|rel| {
+            let c = load_cloud(&data(rel), &LoadOptions::default()).unwrap().0;
+            (rel.to_string(), voxel_downsample(&c, 0.001))
+        })
+        .collect();
+        let mut sheet = grid_plane(150, 0.001, 0.0);
+        sheet.extend([[1.0, 1.0, 1.0], [0.05, 0.05, 0.02], [0.2, -0.1, 0.0]]);
+        clouds.push(("sheet".into(), cloud(sheet)));
+        for (name, c) in &clouds {
+            let got = remove_statistical_outliers(c, 16, 2.5).points;
+            let want = reference_outliers(c, 16, 2.5);
+            assert_eq!(got.len(), want.len(), "{name}");
+            assert!(got == want, "{name}: other points kept");
+            assert!(want.len() < c.points.len(), "{name}: nothing removed");
+        }
     }
 
     #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]

@@ -1,0 +1,39 @@
+//! The preprocessing steps of `detect`, one by one, on a real 104 k-point scene (GPD's
+//! `table_mug.pcd`) and on the cracker-box mesh sampled to 100 k points:
+//! `cargo bench -p rcvgrasp-core --bench preprocess` (needs `../shared/data` beside the checkout).
+use criterion::{criterion_group, criterion_main, Criterion};
+use rcvgrasp_core::cloud::index::CloudIndex;
+use rcvgrasp_core::cloud::io::{load_cloud, LoadOptions};
+use rcvgrasp_core::cloud::preprocess::{
+    remove_plane_ransac, remove_statistical_outliers, voxel_downsample,
+};
+use std::path::Path;
+
+fn preprocess(c: &mut Criterion) {
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    for (name, rel) in [
+        ("table_mug", "scenes/gpd/table_mug.pcd"),
+        ("cracker_100k", "meshes/ycb/003_cracker_box.ply"),
+    ] {
+        let cloud = load_cloud(&shared.join(rel), &LoadOptions::default())
+            .unwrap_or_else(|e| panic!("{e} (the benchmark needs ../shared/data)"))
+            .0;
+        let voxelised = voxel_downsample(&cloud, 0.001);
+        let mut g = c.benchmark_group(format!("preprocess {name}"));
+        g.sample_size(10);
+        g.bench_function("voxel 1 mm", |b| b.iter(|| voxel_downsample(&cloud, 0.001)));
+        g.bench_function("outliers (16, 2.5) after voxel", |b| {
+            b.iter(|| remove_statistical_outliers(&voxelised, 16, 2.5))
+        });
+        g.bench_function("plane RANSAC 10 mm", |b| {
+            b.iter(|| remove_plane_ransac(&voxelised, 0.01, 500, 0))
+        });
+        g.bench_function("kd-tree build", |b| {
+            b.iter(|| CloudIndex::new(&voxelised.points))
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(benches, preprocess);
+criterion_main!(benches);
