@@ -1,12 +1,17 @@
 //! The preprocessing steps of `detect`, one by one, on a real 104 k-point scene (GPD's
 //! `table_mug.pcd`) and on the cracker-box mesh sampled to 100 k points:
 //! `cargo bench -p rcvgrasp-core --bench preprocess` (needs `../shared/data` beside the checkout).
+//! Also cutting the 200 patches of a detection.
 use criterion::{criterion_group, criterion_main, Criterion};
+use rayon::prelude::*;
 use rcvgrasp_core::cloud::index::CloudIndex;
 use rcvgrasp_core::cloud::io::{load_cloud, LoadOptions};
 use rcvgrasp_core::cloud::preprocess::{
     remove_plane_ransac, remove_statistical_outliers, voxel_downsample,
 };
+use rcvgrasp_core::detect::sampling::{sample_centres, Sampling};
+use rcvgrasp_core::detect::{ExtractMode, PatchExtractor};
+use rcvgrasp_core::patch::PatchSpec;
 use std::path::Path;
 
 fn preprocess(c: &mut Criterion) {
@@ -35,5 +40,32 @@ fn preprocess(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, preprocess);
+/// Cutting the 200 patches of `detect` (farthest-point contacts, 1 mm voxels, normals given) on
+/// the cracker box sampled to 100 k points.
+fn patches(c: &mut Criterion) {
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    let cloud = load_cloud(
+        &shared.join("meshes/ycb/003_cracker_box.ply"),
+        &LoadOptions::default(),
+    )
+    .unwrap_or_else(|e| panic!("{e} (the benchmark needs ../shared/data)"))
+    .0;
+    let cloud = voxel_downsample(&cloud, 0.001);
+    let index = CloudIndex::new(&cloud.points);
+    let picks = sample_centres(&cloud.points, 200, Sampling::Farthest, 0);
+    let extractor = PatchExtractor::new(PatchSpec::default(), ExtractMode::Extent);
+    let mut g = c.benchmark_group("patches cracker_100k");
+    g.sample_size(10);
+    g.bench_function("cut 200 (extent mode)", |b| {
+        b.iter(|| {
+            picks
+                .par_iter()
+                .filter_map(|&i| extractor.extract(&cloud, &index, i))
+                .count()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, preprocess, patches);
 criterion_main!(benches);

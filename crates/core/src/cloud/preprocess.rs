@@ -229,8 +229,11 @@ pub fn crop_box(cloud: &PointCloud, min: P3, max: P3) -> PointCloud {
     subset(cloud, &keep)
 }
 
+/// Points a RANSAC hypothesis is scored on.
+const RANSAC_PROBE: usize = 4096;
+
 fn count_inliers(points: &[P3], idx: &[usize], plane: [f32; 4], distance: f32) -> usize {
-    idx.par_iter()
+    idx.iter()
         .filter(|&&i| {
             let p = points[i];
             (dot([plane[0], plane[1], plane[2]], p) + plane[3]).abs() <= distance
@@ -258,6 +261,16 @@ pub fn remove_plane_ransac(
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut best: Option<([f32; 4], usize)> = None;
     let n = finite.len();
+    // Hypotheses are ranked by their inliers among a fixed random subset (the dominant plane wins
+    // it by a wide margin; counting all points for each of hundreds of hypotheses cost 10–20× more);
+    // the winner is then refined and applied on every point.
+    let probe: Vec<usize> = if n <= RANSAC_PROBE {
+        finite.clone()
+    } else {
+        (0..RANSAC_PROBE)
+            .map(|_| finite[rng.gen_range(0..n)])
+            .collect()
+    };
     for _ in 0..iterations {
         let a = finite[rng.gen_range(0..n)];
         let b = finite[rng.gen_range(0..n)];
@@ -269,12 +282,12 @@ pub fn remove_plane_ransac(
         }
         let u = scale(nrm, 1.0 / len);
         let plane = [u[0], u[1], u[2], -dot(u, pts[a])];
-        let cnt = count_inliers(pts, &finite, plane, distance);
+        let cnt = count_inliers(pts, &probe, plane, distance);
         if best.is_none_or(|(_, b)| cnt > b) {
             best = Some((plane, cnt));
         }
     }
-    let Some((mut plane, cnt)) = best else {
+    let Some((mut plane, _)) = best else {
         return (subset(cloud, &finite), None);
     };
     let on = |plane: [f32; 4], p: P3| {
@@ -291,7 +304,8 @@ pub fn remove_plane_ransac(
         let u = axes[2];
         let refined = [u[0], u[1], u[2], -dot(u, c)];
         if refined.iter().all(|v| v.is_finite())
-            && count_inliers(pts, &finite, refined, distance) >= cnt
+            && count_inliers(pts, &finite, refined, distance)
+                >= count_inliers(pts, &finite, plane, distance)
         {
             plane = refined;
         }

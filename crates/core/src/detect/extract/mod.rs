@@ -4,10 +4,10 @@ use crate::cloud::index::CloudIndex;
 use crate::cloud::PointCloud;
 use crate::geometry::{add, any_perpendicular, cross, dot, oriented_toward, pca, scale, sub, P3};
 use crate::patch::{Patch, PatchSpec};
-use kiddo::immutable::float::kdtree::ImmutableKdTree;
-use kiddo::SquaredEuclidean;
 use nalgebra::{Matrix3, Vector3};
-use std::num::NonZeroUsize;
+use tangent_grid::TangentGrid;
+
+mod tangent_grid;
 
 /// How a patch is cut.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -104,18 +104,16 @@ impl PatchExtractor {
             return None;
         }
         let uv: Vec<[f32; 2]> = local.iter().map(|p| [p[0], p[1]]).collect();
-        let tree: ImmutableKdTree<f32, u32, 2, 32> = ImmutableKdTree::new_from_slice(&uv);
+        let grid = TangentGrid::new(&uv);
+        let mut nb = Vec::with_capacity(64);
         // A node counts as covered when a real point lies within one cloud spacing of it.
-        let reach = (spec.spacing() * 1.5).max(self.cloud_spacing(&tree, &uv) * 1.5);
+        let reach = (spec.spacing() * 1.5).max(cloud_spacing(&grid, &uv, &mut nb) * 1.5);
         let mut covered = 0usize;
         let xyz: Vec<P3> = (0..spec.points())
             .map(|k| {
                 let (u, v) = spec.uv(k);
-                let nb = tree.nearest_n::<SquaredEuclidean>(
-                    &[u, v],
-                    NonZeroUsize::new(FIT_NEIGHBOURS).unwrap(),
-                );
-                if nb[0].distance.sqrt() <= reach {
+                grid.nearest([u, v], FIT_NEIGHBOURS, &mut nb);
+                if nb[0].1.sqrt() <= reach {
                     covered += 1;
                 }
                 let h = local_height(&local, &nb, u, v);
@@ -126,25 +124,6 @@ impl PatchExtractor {
             return None;
         }
         Some(Patch::from_grid(&xyz, spec, n))
-    }
-
-    /// Median distance between neighbouring cloud points in the tangent plane.
-    fn cloud_spacing(&self, tree: &ImmutableKdTree<f32, u32, 2, 32>, uv: &[[f32; 2]]) -> f32 {
-        let step = (uv.len() / 64).max(1);
-        let mut d: Vec<f32> = uv
-            .iter()
-            .step_by(step)
-            .filter_map(|p| {
-                tree.nearest_n::<SquaredEuclidean>(p, NonZeroUsize::new(2).unwrap())
-                    .get(1)
-                    .map(|n| n.distance.sqrt())
-            })
-            .collect();
-        if d.is_empty() {
-            return 0.0;
-        }
-        d.sort_by(f32::total_cmp);
-        d[d.len() / 2]
     }
 
     fn nearest_patch(
@@ -178,14 +157,32 @@ impl PatchExtractor {
     }
 }
 
+/// Median distance between neighbouring cloud points in the tangent plane (over at most 64 of them).
+fn cloud_spacing(grid: &TangentGrid, uv: &[[f32; 2]], nb: &mut Vec<(u32, f32)>) -> f32 {
+    let step = (uv.len() / 64).max(1);
+    let mut d: Vec<f32> = uv
+        .iter()
+        .step_by(step)
+        .filter_map(|p| {
+            grid.nearest(*p, 2, nb);
+            nb.get(1).map(|n| n.1.sqrt())
+        })
+        .collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    d.sort_by(f32::total_cmp);
+    d[d.len() / 2]
+}
+
 /// Height of the surface at `(u, v)`: a least-squares plane `h = a + b·du + c·dv` through the
 /// neighbours (exact on locally planar surfaces, unlike inverse-distance weighting, which flattens
 /// slopes); inverse-distance weighting where the neighbours are collinear.
-fn local_height(local: &[P3], nb: &[kiddo::NearestNeighbour<f32, u32>], u: f32, v: f32) -> f32 {
+fn local_height(local: &[P3], nb: &[(u32, f32)], u: f32, v: f32) -> f32 {
     let mut m = Matrix3::<f64>::zeros();
     let mut r = Vector3::<f64>::zeros();
-    for q in nb {
-        let p = local[q.item as usize];
+    for &(i, _) in nb {
+        let p = local[i as usize];
         let x = Vector3::new(1.0, (p[0] - u) as f64, (p[1] - v) as f64);
         m += x * x.transpose();
         r += x * p[2] as f64;
@@ -198,10 +195,10 @@ fn local_height(local: &[P3], nb: &[kiddo::NearestNeighbour<f32, u32>], u: f32, 
         return sol[0] as f32;
     }
     let (mut wsum, mut h) = (0.0f32, 0.0f32);
-    for q in nb {
-        let w = 1.0 / (q.distance + 1e-10);
+    for &(i, d2) in nb {
+        let w = 1.0 / (d2 + 1e-10);
         wsum += w;
-        h += w * local[q.item as usize][2];
+        h += w * local[i as usize][2];
     }
     h / wsum
 }

@@ -1,0 +1,192 @@
+//! The tangent-plane coordinates of the points around one contact, bucketed in a dense square
+//! grid, for the nearest points of each of the patch's 1 024 grid nodes. A patch asks one query
+//! per node, all within a small window, so square buckets of about two point spacings answer
+//! each from a few cells (cheaper than a kd-tree per patch: `benches/preprocess.rs`, `patches`).
+//!
+//! Exactness: points outside the block of cells at most `r` cells from the query's cell are more
+//! than `r` edges away, so the search widens ring by ring until the `k`-th nearest found lies
+//! within `r` edges (or every point has been seen); a node still unanswered after
+//! [`FAR_RINGS`] rings (off the border of the surface) asks a kd-tree of the same points.
+use kiddo::immutable::float::kdtree::ImmutableKdTree;
+use kiddo::SquaredEuclidean;
+use std::cell::OnceCell;
+use std::num::NonZeroUsize;
+
+/// Rings searched before a query goes to the kd-tree.
+const FAR_RINGS: i64 = 2;
+
+pub(super) struct TangentGrid<'a> {
+    uv: &'a [[f32; 2]],
+    /// For nodes far from every point (off the surface's border), built when first needed: there
+    /// the rings would visit most points.
+    tree: OnceCell<ImmutableKdTree<f32, u32, 2, 32>>,
+    lo: [f32; 2],
+    edge: f32,
+    side: usize,
+    /// Bucket `c` holds `order[start[c]..start[c + 1]]` (buckets in row-major order).
+    start: Vec<u32>,
+    order: Vec<u32>,
+}
+
+impl<'a> TangentGrid<'a> {
+    /// Buckets of about two mean point spacings over the points' bounding square.
+    pub fn new(uv: &'a [[f32; 2]]) -> Self {
+        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+        for p in uv {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-6);
+        let spacing = (extent * extent / uv.len().max(1) as f32).sqrt();
+        // At most 64 buckets a side (a sparse patch needs no more), every point inside one.
+        let edge = (2.0 * spacing).max(extent / 63.0);
+        let side = (extent / edge).floor() as usize + 1;
+        let mut grid = Self {
+            uv,
+            tree: OnceCell::new(),
+            lo,
+            edge,
+            side,
+            start: vec![0; side * side + 1],
+            order: vec![0; uv.len()],
+        };
+        let cells: Vec<usize> = uv.iter().map(|p| grid.bucket(grid.cell(p))).collect();
+        for &c in &cells {
+            grid.start[c + 1] += 1;
+        }
+        for c in 0..side * side {
+            grid.start[c + 1] += grid.start[c];
+        }
+        let mut fill = grid.start.clone();
+        for (i, &c) in cells.iter().enumerate() {
+            grid.order[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        grid
+    }
+
+    fn cell(&self, p: &[f32; 2]) -> [i64; 2] {
+        [0, 1].map(|k| ((p[k] - self.lo[k]) / self.edge).floor() as i64)
+    }
+
+    fn bucket(&self, c: [i64; 2]) -> usize {
+        c[1] as usize * self.side + c[0] as usize
+    }
+
+    /// The `k` nearest points to `q` as `(index, squared distance)`, nearest first (ties by
+    /// index), written to `out`.
+    pub fn nearest(&self, q: [f32; 2], k: usize, out: &mut Vec<(u32, f32)>) {
+        out.clear();
+        if k == 0 {
+            return;
+        }
+        let c = self.cell(&q);
+        let side = self.side as i64;
+        let mut r = 0i64;
+        loop {
+            self.ring(c, r, |i| {
+                let p = self.uv[i as usize];
+                let (du, dv) = (p[0] - q[0], p[1] - q[1]);
+                insert_nearest(out, k, (i, du * du + dv * dv));
+            });
+            let everything =
+                c[0] - r <= 0 && c[1] - r <= 0 && c[0] + r >= side - 1 && c[1] + r >= side - 1;
+            let reach = r as f32 * self.edge;
+            if everything || (out.len() == k && out[k - 1].1 <= reach * reach) {
+                return;
+            }
+            if r == FAR_RINGS {
+                let tree = self
+                    .tree
+                    .get_or_init(|| ImmutableKdTree::new_from_slice(self.uv));
+                let nz = NonZeroUsize::new(k.min(self.uv.len()).max(1)).expect("≥ 1");
+                out.clear();
+                out.extend(
+                    tree.nearest_n::<SquaredEuclidean>(&q, nz)
+                        .into_iter()
+                        .map(|n| (n.item, n.distance)),
+                );
+                out.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+                return;
+            }
+            r += 1;
+        }
+    }
+
+    /// Calls `visit` with every point of the cells exactly `r` cells (Chebyshev) from cell `c`.
+    fn ring(&self, c: [i64; 2], r: i64, mut visit: impl FnMut(u32)) {
+        let side = self.side as i64;
+        for y in (c[1] - r).max(0)..=(c[1] + r).min(side - 1) {
+            let edge_row = y == c[1] - r || y == c[1] + r;
+            let step = if edge_row { 1 } else { (2 * r).max(1) as usize };
+            for x in (c[0] - r..=c[0] + r).step_by(step) {
+                if (0..side).contains(&x) {
+                    let b = y as usize * self.side + x as usize;
+                    let members = &self.order[self.start[b] as usize..self.start[b + 1] as usize];
+                    members.iter().for_each(|&i| visit(i));
+                }
+            }
+        }
+    }
+}
+
+/// Keeps `best` the (at most) `k` nearest seen so far, sorted by distance then index: the few
+/// candidates nearer than the current `k`-th are inserted, the rest cost one comparison.
+fn insert_nearest(best: &mut Vec<(u32, f32)>, k: usize, n: (u32, f32)) {
+    let before = |a: &(u32, f32), b: &(u32, f32)| a.1 < b.1 || (a.1 == b.1 && a.0 < b.0);
+    if best.len() == k && !before(&n, &best[k - 1]) {
+        return;
+    }
+    let at = best.partition_point(|b| before(b, &n));
+    best.insert(at, n);
+    best.truncate(k);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Same neighbours as a kd-tree for the nodes of a patch, on a scattered disc with a hole and
+    /// a dense clump, and on an exact lattice (many ties, broken by index in both).
+    #[test]
+    fn nearest_equals_a_kd_tree() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut scattered: Vec<[f32; 2]> = (0..700)
+            .map(|_| [rng.gen_range(-0.015..0.015), rng.gen_range(-0.015..0.015)])
+            .filter(|p: &[f32; 2]| p[0].hypot(p[1]) < 0.015 && p[0].hypot(p[1] - 0.005) > 0.003)
+            .collect();
+        scattered.extend((0..50).map(|_| [0.01 + rng.gen_range(0.0..1e-4), -0.01]));
+        let lattice: Vec<[f32; 2]> = (0..900)
+            .map(|i| {
+                [
+                    (i % 30) as f32 * 0.001 - 0.015,
+                    (i / 30) as f32 * 0.001 - 0.015,
+                ]
+            })
+            .collect();
+        for uv in [scattered, lattice] {
+            let grid = TangentGrid::new(&uv);
+            let tree: ImmutableKdTree<f32, u32, 2, 32> = ImmutableKdTree::new_from_slice(&uv);
+            let mut out = Vec::new();
+            for a in 0..32 {
+                for b in 0..32 {
+                    let q = [a as f32 * 0.000625 - 0.0097, b as f32 * 0.000625 - 0.0097];
+                    for k in [2, 8] {
+                        grid.nearest(q, k, &mut out);
+                        let want: Vec<f32> = tree
+                            .nearest_n::<SquaredEuclidean>(&q, NonZeroUsize::new(k).unwrap())
+                            .iter()
+                            .map(|n| n.distance)
+                            .collect();
+                        let got: Vec<f32> = out.iter().map(|n| n.1).collect();
+                        assert_eq!(got, want, "node {a},{b}, k {k}");
+                    }
+                }
+            }
+        }
+    }
+}
