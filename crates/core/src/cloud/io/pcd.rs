@@ -4,7 +4,7 @@ use std::path::Path;
 use super::{check_nonempty, ferr, is_finite3, read_bytes};
 use crate::cloud::PointCloud;
 use crate::error::{CoreError, Result};
-use crate::geometry::{bounds, normalize};
+use crate::geometry::{bounds, normalize, P3};
 
 fn pcd_field_value(f: &pcd_rs::Field) -> Option<f64> {
     use pcd_rs::Field as F;
@@ -20,6 +20,28 @@ fn pcd_field_value(f: &pcd_rs::Field) -> Option<f64> {
         F::F32(v) => *v.first()? as f64,
         F::F64(v) => *v.first()?,
     })
+}
+
+/// The first value of a little-endian field of `kind` at the start of `bytes`.
+fn le_value(bytes: &[u8], kind: pcd_rs::ValueKind) -> f64 {
+    use pcd_rs::ValueKind as K;
+    let b = |n: usize| -> [u8; 8] {
+        let mut out = [0u8; 8];
+        out[..n].copy_from_slice(&bytes[..n]);
+        out
+    };
+    match kind {
+        K::U8 => bytes[0] as f64,
+        K::I8 => bytes[0] as i8 as f64,
+        K::U16 => u16::from_le_bytes([bytes[0], bytes[1]]) as f64,
+        K::I16 => i16::from_le_bytes([bytes[0], bytes[1]]) as f64,
+        K::U32 => u32::from_le_bytes(b(4)[..4].try_into().expect("4 bytes")) as f64,
+        K::I32 => i32::from_le_bytes(b(4)[..4].try_into().expect("4 bytes")) as f64,
+        K::F32 => f32::from_le_bytes(b(4)[..4].try_into().expect("4 bytes")) as f64,
+        K::U64 => u64::from_le_bytes(b(8)) as f64,
+        K::I64 => i64::from_le_bytes(b(8)) as f64,
+        K::F64 => f64::from_le_bytes(b(8)),
+    }
 }
 
 /// Loads a PCD file (`DATA ascii`, `binary` or `binary_compressed`) with `pcd-rs`, which also does
@@ -120,36 +142,15 @@ pub fn load_pcd(path: impl AsRef<Path>) -> Result<PointCloud> {
         DataKind::Ascii => {}
     }
 
-    let reader = DynReader::from_bytes(&bytes).map_err(|e| CoreError::parse(path, "bad PCD", e))?;
     let cap = n.min(bytes.len());
     let mut points = Vec::with_capacity(cap);
     let mut normals = Vec::with_capacity(if normal_ix.is_some() { cap } else { 0 });
     let mut count = 0usize;
-    for (i, rec) in reader.enumerate() {
-        let rec = rec.map_err(|e| {
-            CoreError::parse(path, format!("malformed or truncated PCD at point {i}"), e)
-        })?;
+    let mut push = |i: usize, p: P3, nrm: Option<P3>| -> Result<()> {
         count += 1;
-        let get = |j: usize| -> Result<f32> {
-            rec.0
-                .get(j)
-                .and_then(pcd_field_value)
-                .map(|v| v as f32)
-                .ok_or_else(|| {
-                    ferr(
-                        path,
-                        format!("malformed PCD at point {i}: field {j} missing"),
-                    )
-                })
-        };
-        let p = [get(xi)?, get(yi)?, get(zi)?];
-        let nrm = match normal_ix {
-            Some([a, b, c]) => Some([get(a)?, get(b)?, get(c)?]),
-            None => None,
-        };
         if !is_finite3(&p) {
             if organised {
-                continue;
+                return Ok(());
             }
             return Err(ferr(
                 path,
@@ -159,6 +160,54 @@ pub fn load_pcd(path: impl AsRef<Path>) -> Result<PointCloud> {
         points.push(p);
         if let Some(nv) = nrm {
             normals.push(nv);
+        }
+        Ok(())
+    };
+    if meta.data == DataKind::Binary {
+        // Fixed-size records (size checked above): the fields are read straight from the bytes,
+        // without a record object per point (5× faster than the crate's reader on 100 k points,
+        // `benches/detect.rs`, parse).
+        let mut offsets = Vec::with_capacity(meta.field_defs.len());
+        let mut at = 0usize;
+        for f in meta.field_defs.iter() {
+            offsets.push((at, f.kind));
+            at += f.count as usize * f.kind.byte_size();
+        }
+        let value = |record: &[u8], j: usize| -> f32 {
+            let (off, kind) = offsets[j];
+            le_value(&record[off..], kind) as f32
+        };
+        for (i, record) in rest[..payload_size].chunks_exact(record_size).enumerate() {
+            let p = [value(record, xi), value(record, yi), value(record, zi)];
+            let nrm =
+                normal_ix.map(|[a, b, c]| [value(record, a), value(record, b), value(record, c)]);
+            push(i, p, nrm)?;
+        }
+    } else {
+        let reader =
+            DynReader::from_bytes(&bytes).map_err(|e| CoreError::parse(path, "bad PCD", e))?;
+        for (i, rec) in reader.enumerate() {
+            let rec = rec.map_err(|e| {
+                CoreError::parse(path, format!("malformed or truncated PCD at point {i}"), e)
+            })?;
+            let get = |j: usize| -> Result<f32> {
+                rec.0
+                    .get(j)
+                    .and_then(pcd_field_value)
+                    .map(|v| v as f32)
+                    .ok_or_else(|| {
+                        ferr(
+                            path,
+                            format!("malformed PCD at point {i}: field {j} missing"),
+                        )
+                    })
+            };
+            let p = [get(xi)?, get(yi)?, get(zi)?];
+            let nrm = match normal_ix {
+                Some([a, b, c]) => Some([get(a)?, get(b)?, get(c)?]),
+                None => None,
+            };
+            push(i, p, nrm)?;
         }
     }
     if count != n {
@@ -231,6 +280,41 @@ mod tests {
         assert_eq!(s.points.len(), npy.points.len());
         assert_eq!(s.points[1000], npy.points[1000]);
         assert_eq!(s.viewpoints, vec![[0.0; 3]]);
+    }
+
+    /// The direct read of `DATA binary` gives what the crate's reader gives for the same values
+    /// written as ascii: mixed field types (i16 x, f64 y, f32 z, u32 rgb between the coordinates
+    /// and the normals), an organised cloud with a NaN pixel dropped, normals renormalised.
+    #[test]
+    fn binary_pcd_reads_like_its_ascii_twin() {
+        let dir = tmp();
+        let hdr = "VERSION 0.7\nFIELDS x y z rgb normal_x normal_y normal_z\nSIZE 2 8 4 4 4 4 4\n\
+                   TYPE I F F U F F F\nCOUNT 1 1 1 1 1 1 1\nWIDTH 2\nHEIGHT 2\n\
+                   VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4\n";
+        let rows: [(i16, f64, f32, u32, [f32; 3]); 4] = [
+            (1, 0.25, 0.5, 7, [0.0, 0.0, 2.0]),
+            (-3, 1.5, f32::NAN, 8, [1.0, 0.0, 0.0]),
+            (2, -0.125, 0.75, 9, [0.0, 3.0, 4.0]),
+            (0, 2.0, 1.0, 10, [0.0, -1.0, 0.0]),
+        ];
+        let mut bin = format!("{hdr}DATA binary\n").into_bytes();
+        let mut ascii = format!("{hdr}DATA ascii\n");
+        for (x, y, z, rgb, n) in rows {
+            bin.extend(x.to_le_bytes());
+            bin.extend(y.to_le_bytes());
+            bin.extend(z.to_le_bytes());
+            bin.extend(rgb.to_le_bytes());
+            n.iter().for_each(|v| bin.extend(v.to_le_bytes()));
+            ascii += &format!("{x} {y} {z} {rgb} {} {} {}\n", n[0], n[1], n[2]);
+        }
+        let b = load_pcd(write(&dir, "b.pcd", &bin)).unwrap();
+        let a = load_pcd(write(&dir, "a.pcd", ascii.as_bytes())).unwrap();
+        assert_eq!(b, a);
+        assert_eq!(
+            b.points,
+            vec![[1.0, 0.25, 0.5], [2.0, -0.125, 0.75], [0.0, 2.0, 1.0]]
+        );
+        assert_eq!(b.normals.as_ref().unwrap()[1], [0.0, 0.6, 0.8]);
     }
 
     #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]

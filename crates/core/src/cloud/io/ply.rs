@@ -1,12 +1,15 @@
 //! PLY: loading clouds and meshes with `ply-rs-bw`, and the one ASCII PLY writer of the project
 //! (fused clouds, grasp markers).
 use std::fmt::Write as _;
-use std::io::Cursor;
+use std::fs::File;
+use std::io::BufReader;
 use std::path::Path;
 
-use super::{check_finite, check_mesh, ferr, one_line, read_bytes};
+use ply_rs_bw::ply::{BeginList, Property, PropertyAccess, PropertyAccessResult};
+
+use super::{check_finite, check_mesh, ferr, one_line};
 use crate::cloud::PointCloud;
-use crate::error::Result;
+use crate::error::{CoreError, Result};
 use crate::geometry::{normalize, P3};
 use crate::mesh::TriMesh;
 
@@ -17,25 +20,105 @@ pub enum Loaded {
     Mesh(TriMesh),
 }
 
-/// Loads a PLY file (ascii, binary little or big endian) with `ply-rs-bw`.
+/// A vertex as the parser fills it: the crate's typed path ([`PropertyAccess`]) instead of its
+/// per-element hash map, which took ~1 µs and ~400 bytes per point (`benches/detect.rs`, parse).
+#[derive(Default)]
+struct PlyVertex {
+    /// x y z nx ny nz.
+    values: [f32; 6],
+    /// A non-numeric (list) value in one of those properties.
+    not_a_number: Option<&'static str>,
+}
+
+impl PlyVertex {
+    fn slot(name: &str) -> Option<(usize, &'static str)> {
+        ["x", "y", "z", "nx", "ny", "nz"]
+            .into_iter()
+            .enumerate()
+            .find(|(_, k)| *k == name)
+    }
+}
+
+impl PropertyAccess for PlyVertex {
+    fn new() -> Self {
+        Self::default()
+    }
+    fn set_property(&mut self, name: &str, property: Property) -> PropertyAccessResult {
+        let Some((slot, key)) = Self::slot(name) else {
+            return PropertyAccessResult::Ignored;
+        };
+        match property.to_f32_lossy() {
+            Some(v) => self.values[slot] = v,
+            None => self.not_a_number = Some(key),
+        }
+        PropertyAccessResult::Set
+    }
+    fn set_float(&mut self, name: &str, v: f32) -> PropertyAccessResult {
+        match Self::slot(name) {
+            Some((slot, _)) => {
+                self.values[slot] = v;
+                PropertyAccessResult::Set
+            }
+            None => PropertyAccessResult::Ignored,
+        }
+    }
+}
+
+/// A face's vertex indices, from `vertex_indices` or `vertex_index` of any integer type.
+#[derive(Default)]
+struct PlyFace {
+    indices: Vec<u32>,
+    /// The list held something other than non-negative integers.
+    bad: bool,
+}
+
+fn is_index_list(name: &str) -> bool {
+    name == "vertex_indices" || name == "vertex_index"
+}
+
+impl PropertyAccess for PlyFace {
+    fn new() -> Self {
+        Self::default()
+    }
+    fn set_property(&mut self, name: &str, property: Property) -> PropertyAccessResult {
+        if !is_index_list(name) {
+            return PropertyAccessResult::Ignored;
+        }
+        match property.to_u32_list() {
+            Some(v) => self.indices = v,
+            None => self.bad = true,
+        }
+        PropertyAccessResult::Set
+    }
+    fn begin_list_uint(&mut self, name: &str, _len: usize) -> BeginList<'_, u32> {
+        if is_index_list(name) {
+            BeginList::Fill(&mut self.indices)
+        } else {
+            BeginList::UseSetter
+        }
+    }
+}
+
+/// Loads a PLY file (ascii, binary little or big endian) with `ply-rs-bw`, streamed from the file
+/// into typed vertices and faces.
 ///
 /// Reads `vertex` elements `x y z` (any numeric type) and, when all three are present,
 /// `nx ny nz`. A `face` element with at least one face (list property `vertex_indices` or
 /// `vertex_index`; polygons are fan-triangulated) makes the file a [`Loaded::Mesh`]; otherwise it is
 /// a [`Loaded::Cloud`] (with normals when present, no viewpoints).
 pub fn load_ply(path: impl AsRef<Path>) -> Result<Loaded> {
-    use ply_rs_bw::parser::Parser;
-    use ply_rs_bw::ply::{DefaultElement, Property};
+    use ply_rs_bw::parser::{Parser, Reader};
+    use ply_rs_bw::ply::DefaultElement;
 
     let path = path.as_ref();
-    let bytes = read_bytes(path)?;
-    let parser = Parser::<DefaultElement>::new();
-    let ply = parser
-        .read_ply(&mut Cursor::new(&bytes[..]))
-        .map_err(|e| ferr(path, format!("malformed or truncated PLY: {}", one_line(e))))?;
-
-    let vdef = ply
-        .header
+    let file = File::open(path).map_err(|e| CoreError::io(path, "cannot read file", e))?;
+    let mut reader = Reader::new(BufReader::with_capacity(1 << 20, file));
+    let malformed = |e: ply_rs_bw::parser::ParseError| {
+        ferr(path, format!("malformed or truncated PLY: {}", one_line(e)))
+    };
+    let vertex_parser = Parser::<PlyVertex>::new();
+    let header = vertex_parser.read_header(&mut reader).map_err(malformed)?;
+    let vdef = header
         .elements
         .get("vertex")
         .ok_or_else(|| ferr(path, "PLY has no 'vertex' element"))?;
@@ -50,65 +133,86 @@ pub fn load_ply(path: impl AsRef<Path>) -> Result<Loaded> {
     let has_normals = ["nx", "ny", "nz"]
         .iter()
         .all(|p| vdef.properties.contains_key(*p));
-    let empty = Vec::new();
-    let verts = ply.payload.get("vertex").unwrap_or(&empty);
+    let mut verts: Vec<PlyVertex> = Vec::new();
+    let mut faces: Vec<PlyFace> = Vec::new();
+    let mut face_key = None;
+    // Elements are stored one after another in header order; the others are read and dropped.
+    for (name, def) in &header.elements {
+        match name.as_str() {
+            "vertex" => {
+                verts = vertex_parser
+                    .read_payload_for_element(&mut reader, def, &header)
+                    .map_err(malformed)?
+            }
+            "face" => {
+                face_key = ["vertex_indices", "vertex_index"]
+                    .into_iter()
+                    .find(|k| def.properties.contains_key(*k));
+                faces = Parser::<PlyFace>::new()
+                    .read_payload_for_element(&mut reader, def, &header)
+                    .map_err(malformed)?
+            }
+            _ => {
+                Parser::<DefaultElement>::new()
+                    .read_payload_for_element(&mut reader, def, &header)
+                    .map_err(malformed)?;
+            }
+        }
+    }
     if verts.is_empty() {
         return Err(ferr(path, "empty point cloud: PLY has 0 vertices"));
     }
-
-    let scalar = |e: &DefaultElement, key: &str, i: usize| -> Result<f32> {
-        e.get(key).and_then(Property::to_f32_lossy).ok_or_else(|| {
-            ferr(
-                path,
-                format!("vertex {i}: property '{key}' is missing or not a number"),
-            )
-        })
-    };
-    let mut points = Vec::with_capacity(verts.len());
-    let mut normals = Vec::with_capacity(if has_normals { verts.len() } else { 0 });
-    for (i, v) in verts.iter().enumerate() {
-        points.push([scalar(v, "x", i)?, scalar(v, "y", i)?, scalar(v, "z", i)?]);
-        if has_normals {
-            normals.push([
-                scalar(v, "nx", i)?,
-                scalar(v, "ny", i)?,
-                scalar(v, "nz", i)?,
-            ]);
-        }
+    if let Some((i, key)) = verts
+        .iter()
+        .enumerate()
+        .find_map(|(i, v)| v.not_a_number.map(|k| (i, k)))
+    {
+        return Err(ferr(
+            path,
+            format!("vertex {i}: property '{key}' is missing or not a number"),
+        ));
     }
+    let points: Vec<P3> = verts
+        .iter()
+        .map(|v| [v.values[0], v.values[1], v.values[2]])
+        .collect();
+    let normals: Vec<P3> = if has_normals {
+        verts
+            .iter()
+            .map(|v| [v.values[3], v.values[4], v.values[5]])
+            .collect()
+    } else {
+        Vec::new()
+    };
+    drop(verts);
     check_finite(path, "vertex coordinate", &points)?;
 
     // Faces.
     let mut triangles: Vec<[u32; 3]> = Vec::new();
-    if let Some(fdef) = ply.header.elements.get("face") {
-        let key = ["vertex_indices", "vertex_index"]
-            .into_iter()
-            .find(|k| fdef.properties.contains_key(*k));
-        let faces = ply.payload.get("face").unwrap_or(&empty);
-        if !faces.is_empty() {
-            let key = key.ok_or_else(|| {
-                ferr(
+    if !faces.is_empty() {
+        let key = face_key.ok_or_else(|| {
+            ferr(
+                path,
+                "PLY face element has no 'vertex_indices' or 'vertex_index' list",
+            )
+        })?;
+        triangles.reserve(faces.len());
+        for (i, f) in faces.iter().enumerate() {
+            if f.bad {
+                return Err(ferr(
                     path,
-                    "PLY face element has no 'vertex_indices' or 'vertex_index' list",
-                )
-            })?;
-            triangles.reserve(faces.len());
-            for (i, f) in faces.iter().enumerate() {
-                let idx = f.get(key).and_then(Property::to_u32_list).ok_or_else(|| {
-                    ferr(
-                        path,
-                        format!("face {i}: '{key}' is not a list of non-negative integers"),
-                    )
-                })?;
-                if idx.len() < 3 {
-                    return Err(ferr(
-                        path,
-                        format!("face {i} has {} vertices (need 3 or more)", idx.len()),
-                    ));
-                }
-                for j in 1..idx.len() - 1 {
-                    triangles.push([idx[0], idx[j], idx[j + 1]]);
-                }
+                    format!("face {i}: '{key}' is not a list of non-negative integers"),
+                ));
+            }
+            let idx = &f.indices;
+            if idx.len() < 3 {
+                return Err(ferr(
+                    path,
+                    format!("face {i} has {} vertices (need 3 or more)", idx.len()),
+                ));
+            }
+            for j in 1..idx.len() - 1 {
+                triangles.push([idx[0], idx[j], idx[j + 1]]);
             }
         }
     }
