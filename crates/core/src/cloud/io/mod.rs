@@ -61,6 +61,25 @@ pub enum Units {
 /// A bounding-box diagonal above this (in file units) makes [`Units::Auto`] assume millimetres.
 pub const AUTO_MM_DIAGONAL: f32 = 5.0;
 
+/// Largest point count a cloud file may declare. Detection keeps about 50 bytes per input point
+/// while loading and voxelising (≈ 1 GB at 20 M); a larger scan is refused before it is read,
+/// with a message saying to crop or down-sample it first.
+pub const MAX_POINTS: usize = 20_000_000;
+
+/// The refusal of a file declaring more than [`MAX_POINTS`] points.
+pub(crate) fn check_point_count(path: &Path, n: usize) -> Result<()> {
+    if n > MAX_POINTS {
+        return Err(ferr(
+            path,
+            format!(
+                "{n} points is more than the {MAX_POINTS} supported: crop or down-sample the \
+                 scan first (e.g. a 1 mm voxel grid)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl std::str::FromStr for Units {
     type Err = CoreError;
 

@@ -2,7 +2,7 @@
 //! `.npy` writer of the project.
 use std::path::Path;
 
-use super::{check_finite, check_nonempty, ferr, is_finite3, read_bytes};
+use super::{check_finite, check_nonempty, check_point_count, ferr, is_finite3, read_bytes};
 use crate::cloud::PointCloud;
 use crate::error::{CoreError, Result};
 use crate::geometry::P3;
@@ -170,6 +170,7 @@ pub fn load_npy_points(path: impl AsRef<Path>) -> Result<PointCloud> {
             ))
         }
     };
+    check_point_count(path, values.len() / 3)?;
     let mut points: Vec<P3> = values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     if organised {
         points.retain(is_finite3);

@@ -1,7 +1,7 @@
 //! PCD (`DATA ascii`, `binary` and `binary_compressed`) with `pcd-rs`.
 use std::path::Path;
 
-use super::{check_nonempty, ferr, is_finite3, read_bytes};
+use super::{check_nonempty, check_point_count, ferr, is_finite3, read_bytes};
 use crate::cloud::PointCloud;
 use crate::error::{CoreError, Result};
 use crate::geometry::{bounds, normalize, P3};
@@ -66,6 +66,7 @@ pub fn load_pcd(path: impl AsRef<Path>) -> Result<PointCloud> {
     if n == 0 {
         return Err(ferr(path, "empty point cloud: PCD header says POINTS 0"));
     }
+    check_point_count(path, n)?;
     if meta.width.checked_mul(meta.height) != Some(meta.num_points) {
         return Err(ferr(
             path,

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use ply_rs_bw::ply::{BeginList, Property, PropertyAccess, PropertyAccessResult};
 
-use super::{check_finite, check_mesh, ferr, one_line};
+use super::{check_finite, check_mesh, check_point_count, ferr, one_line};
 use crate::cloud::PointCloud;
 use crate::error::{CoreError, Result};
 use crate::geometry::{normalize, P3};
@@ -130,6 +130,7 @@ pub fn load_ply(path: impl AsRef<Path>) -> Result<Loaded> {
             ));
         }
     }
+    check_point_count(path, vdef.count)?;
     let has_normals = ["nx", "ny", "nz"]
         .iter()
         .all(|p| vdef.properties.contains_key(*p));
@@ -278,7 +279,21 @@ pub fn encode_ply_ascii(comment: &str, points: &[P3], colours: Option<&[[u8; 3]]
 mod tests {
     use super::*;
     use crate::cloud::io::tests::{assert_err, data, sorted_extents, tmp, write};
-    use crate::cloud::io::{load_mesh, Units};
+    use crate::cloud::io::{load_mesh, Units, MAX_POINTS};
+
+    /// A file declaring more points than the supported range is refused from its header, before
+    /// any payload is read (the file holds no payload at all).
+    #[test]
+    fn too_many_points_is_refused_from_the_header() {
+        let dir = tmp();
+        let header = format!(
+            "ply\nformat binary_little_endian 1.0\nelement vertex {}\n\
+             property float x\nproperty float y\nproperty float z\nend_header\n",
+            MAX_POINTS + 1
+        );
+        let p = write(&dir, "huge.ply", header.as_bytes());
+        assert_err(load_ply(&p).map(|_| ()), &["huge.ply", "supported", "crop"]);
+    }
 
     #[test]
     fn written_ply_reads_back() {
