@@ -108,15 +108,22 @@ impl PatchExtractor {
         let mut nb = Vec::with_capacity(64);
         // A node counts as covered when a real point lies within one cloud spacing of it.
         let reach = (spec.spacing() * 1.5).max(cloud_spacing(&grid, &uv, &mut nb) * 1.5);
-        let mut covered = 0usize;
-        let xyz: Vec<P3> = (0..spec.points())
+        let nodes: Vec<[f32; 2]> = (0..spec.points())
             .map(|k| {
                 let (u, v) = spec.uv(k);
-                grid.nearest([u, v], FIT_NEIGHBOURS, &mut nb);
-                if nb[0].1.sqrt() <= reach {
-                    covered += 1;
-                }
-                let h = local_height(&local, &nb, u, v);
+                [u, v]
+            })
+            .collect();
+        let neighbours = grid.nearest_for_nodes::<FIT_NEIGHBOURS>(&nodes);
+        let covered = neighbours
+            .iter()
+            .filter(|nb| nb[0].1.sqrt() <= reach)
+            .count();
+        let xyz: Vec<P3> = nodes
+            .iter()
+            .zip(&neighbours)
+            .map(|(&[u, v], nb)| {
+                let h = local_height(&local, nb, u, v);
                 add(add(c, add(scale(e1, u), scale(e2, v))), scale(n, h))
             })
             .collect();

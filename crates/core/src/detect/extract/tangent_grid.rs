@@ -75,6 +75,56 @@ impl<'a> TangentGrid<'a> {
         c[1] as usize * self.side + c[0] as usize
     }
 
+    /// [`TangentGrid::nearest`] for many nodes at once, `K` neighbours each (same answers). Nodes
+    /// are taken bucket by bucket: a bucket's 3 × 3 block of points is gathered once, each node
+    /// keeps the points within one edge (the only ones an exact answer can hold) and sorts those
+    /// few; a node with fewer than `K` there asks [`TangentGrid::nearest`].
+    pub fn nearest_for_nodes<const K: usize>(&self, nodes: &[[f32; 2]]) -> Vec<[(u32, f32); K]> {
+        let mut out = vec![[(0u32, 0f32); K]; nodes.len()];
+        let side = self.side as i64;
+        let mut by_bucket: Vec<(i64, i64, usize)> = nodes
+            .iter()
+            .enumerate()
+            .map(|(n, q)| {
+                let c = self.cell(q);
+                (c[1], c[0], n)
+            })
+            .collect();
+        by_bucket.sort_unstable();
+        let (mut block, mut near, mut fallback) = (Vec::new(), Vec::new(), Vec::new());
+        let edge2 = self.edge * self.edge;
+        let by = |a: &(u32, f32), b: &(u32, f32)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
+        for group in by_bucket.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)) {
+            let c = [group[0].1, group[0].0];
+            block.clear();
+            if (0..side).contains(&c[0]) && (0..side).contains(&c[1]) {
+                for r in 0..=1 {
+                    self.ring(c, r, |i| block.push((i, self.uv[i as usize])));
+                }
+            }
+            for &(_, _, n) in group {
+                let q = nodes[n];
+                near.clear();
+                near.extend(block.iter().filter_map(|&(i, p)| {
+                    let d = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+                    (d <= edge2).then_some((i, d))
+                }));
+                if near.len() >= K {
+                    if near.len() > K {
+                        near.select_nth_unstable_by(K - 1, by);
+                        near.truncate(K);
+                    }
+                    near.sort_unstable_by(by);
+                    out[n].copy_from_slice(&near);
+                } else {
+                    self.nearest(q, K, &mut fallback);
+                    out[n][..fallback.len()].copy_from_slice(&fallback);
+                }
+            }
+        }
+        out
+    }
+
     /// The `k` nearest points to `q` as `(index, squared distance)`, nearest first (ties by
     /// index), written to `out`.
     pub fn nearest(&self, q: [f32; 2], k: usize, out: &mut Vec<(u32, f32)>) {
@@ -172,6 +222,19 @@ mod tests {
             let grid = TangentGrid::new(&uv);
             let tree: ImmutableKdTree<f32, u32, 2, 32> = ImmutableKdTree::new_from_slice(&uv);
             let mut out = Vec::new();
+            let nodes: Vec<[f32; 2]> = (0..1024)
+                .map(|k| {
+                    [
+                        (k % 32) as f32 * 0.000625 - 0.0097,
+                        (k / 32) as f32 * 0.000625 - 0.0097,
+                    ]
+                })
+                .collect();
+            let batched = grid.nearest_for_nodes::<8>(&nodes);
+            for (q, got) in nodes.iter().zip(&batched) {
+                grid.nearest(*q, 8, &mut out);
+                assert_eq!(got[..], out[..], "node {q:?}");
+            }
             for a in 0..32 {
                 for b in 0..32 {
                     let q = [a as f32 * 0.000625 - 0.0097, b as f32 * 0.000625 - 0.0097];
