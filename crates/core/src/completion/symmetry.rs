@@ -36,6 +36,7 @@
 use super::visibility::{RangeImage, Space};
 use crate::cloud::index::CloudIndex;
 use crate::geometry::{add, any_perpendicular, cross, dot, normalize, scale, sub, P3};
+use rayon::prelude::*;
 
 /// Margin of violation share within which two planes count as equally supported: one point in 50
 /// (edge pixels and noise flip a few points between classes).
@@ -204,7 +205,7 @@ pub fn candidate_planes(points: &[P3], scene: &Scene) -> Vec<PlaneScore> {
     let probe: Vec<P3> = points.iter().step_by(step).copied().collect();
     let centroid = crate::geometry::mean(probe.iter().copied());
     let view = normalize(sub(centroid, scene.image.viewpoint));
-    directions(view, scene.support, &probe)
+    let planes: Vec<MirrorPlane> = directions(view, scene.support, &probe)
         .into_iter()
         .flat_map(|m| {
             let (lo, hi) = probe.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
@@ -213,15 +214,16 @@ pub fn candidate_planes(points: &[P3], scene: &Scene) -> Vec<PlaneScore> {
             });
             let ds = ((hi - lo) / 64.0).max(0.001);
             let n = ((hi - lo) / ds) as usize + 1;
-            let probe = &probe;
-            (0..=n).map(move |k| {
-                let plane = MirrorPlane {
-                    normal: m,
-                    offset: lo + k as f32 * ds,
-                };
-                score_plane(probe, plane, scene)
+            (0..=n).map(move |k| MirrorPlane {
+                normal: m,
+                offset: lo + k as f32 * ds,
             })
         })
+        .collect();
+    // ~1 500 planes, each judged independently: in parallel, in the same order.
+    planes
+        .into_par_iter()
+        .map(|plane| score_plane(&probe, plane, scene))
         .collect()
 }
 
