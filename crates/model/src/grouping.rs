@@ -8,74 +8,9 @@
 //! [`crate::preprocess::nearest`], so ties resolve as the reference resolves them.
 use crate::config::NetConfig;
 use crate::preprocess::{local_frame, nearest, Prepared, SA1_IN};
+use rcvgrasp_core::cloud::farthest::farthest_points_into;
 use rcvgrasp_core::geometry::P3;
 use rcvgrasp_core::{Patch, PatchSpec};
-
-/// Farthest-point sampling from point 0 (squared distances, the first maximum wins), on coordinate
-/// columns with 8 independent argmax lanes so
-/// the inner loop vectorises.
-fn farthest_points_into(
-    xs: &[f32],
-    ys: &[f32],
-    zs: &[f32],
-    m: usize,
-    dist: &mut Vec<f32>,
-    out: &mut Vec<usize>,
-) {
-    const L: usize = 8;
-    let n = xs.len();
-    assert!(ys.len() == n && zs.len() == n);
-    dist.clear();
-    dist.resize(n, f32::INFINITY);
-    out.clear();
-    let full = n / L * L;
-    let mut cur = 0;
-    for _ in 0..m {
-        out.push(cur);
-        let (cx, cy, cz) = (xs[cur], ys[cur], zs[cur]);
-        // Lane l sees indices ≡ l (mod 8) in increasing order and keeps its first maximum.
-        let mut bv = [-1.0f32; L];
-        let mut bi = [0u32; L];
-        let lanes = dist[..full]
-            .chunks_exact_mut(L)
-            .zip(xs[..full].chunks_exact(L))
-            .zip(ys[..full].chunks_exact(L))
-            .zip(zs[..full].chunks_exact(L));
-        for (c, (((d, x), y), z)) in lanes.enumerate() {
-            let d: &mut [f32; L] = d.try_into().unwrap();
-            let x: &[f32; L] = x.try_into().unwrap();
-            let y: &[f32; L] = y.try_into().unwrap();
-            let z: &[f32; L] = z.try_into().unwrap();
-            let base = (c * L) as u32;
-            for l in 0..L {
-                let (dx, dy, dz) = (x[l] - cx, y[l] - cy, z[l] - cz);
-                let nd = d[l].min(dx * dx + dy * dy + dz * dz);
-                d[l] = nd;
-                let take = nd > bv[l];
-                bv[l] = if take { nd } else { bv[l] };
-                bi[l] = if take { base + l as u32 } else { bi[l] };
-            }
-        }
-        for i in full..n {
-            let l = i - full;
-            let (dx, dy, dz) = (xs[i] - cx, ys[i] - cy, zs[i] - cz);
-            let nd = dist[i].min(dx * dx + dy * dy + dz * dz);
-            dist[i] = nd;
-            if nd > bv[l] {
-                bv[l] = nd;
-                bi[l] = i as u32;
-            }
-        }
-        // The overall first maximum: largest value, smallest index among equals.
-        let mut best = (0u32, -1.0f32);
-        for l in 0..L {
-            if bv[l] > best.1 || (bv[l] == best.1 && bi[l] < best.0) {
-                best = (bi[l], bv[l]);
-            }
-        }
-        cur = best.0 as usize;
-    }
-}
 
 /// The `k` nearest of `pts` (also given as columns `xs, ys, zs`) to `q`, ordered by distance then
 /// index — the same list as [`crate::preprocess::nearest`]. A threshold taken from every 8th
@@ -192,7 +127,7 @@ pub fn prepare_with(
 ) -> Prepared {
     let (centre, n, xyz, normals) = local_frame(patch, spec);
     s.set_columns(&xyz);
-    farthest_points_into(&s.xs, &s.ys, &s.zs, cfg.s1, &mut s.dist, &mut s.picks);
+    farthest_points_into(&s.xs, &s.ys, &s.zs, 0, cfg.s1, &mut s.dist, &mut s.picks);
     let c1xyz: Vec<P3> = s.picks.iter().map(|&i| xyz[i]).collect();
     let mut sa1 = Vec::with_capacity(cfg.s1 * cfg.k1 * SA1_IN);
     for c in &c1xyz {
@@ -210,7 +145,7 @@ pub fn prepare_with(
         }
     }
     s.set_columns(&c1xyz);
-    farthest_points_into(&s.xs, &s.ys, &s.zs, cfg.s2, &mut s.dist, &mut s.picks);
+    farthest_points_into(&s.xs, &s.ys, &s.zs, 0, cfg.s2, &mut s.dist, &mut s.picks);
     let mut sa2_idx = Vec::with_capacity(cfg.s2 * cfg.k2);
     let mut sa2_rel = Vec::with_capacity(cfg.s2 * cfg.k2 * 3);
     let mut glob = Vec::with_capacity(cfg.s2 * 3);

@@ -12,6 +12,7 @@ pub struct PointCloud {
     pub viewpoints: Vec<P3>,
 }
 
+pub mod farthest;
 pub mod grid;
 pub mod index;
 pub mod inputs;

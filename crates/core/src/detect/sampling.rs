@@ -1,5 +1,6 @@
 //! Choosing contact centres on a cloud (`--samples N`), seeded.
-use crate::geometry::{dot, sub, P3};
+use crate::cloud::farthest::farthest_points_into;
+use crate::geometry::P3;
 use rand::seq::index::sample;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -22,22 +23,11 @@ pub fn sample_centres(points: &[P3], n: usize, how: Sampling, seed: u64) -> Vec<
     match how {
         Sampling::Uniform => sample(&mut rng, points.len(), n).into_vec(),
         Sampling::Farthest => {
-            let mut dist = vec![f32::INFINITY; points.len()];
-            let mut out = Vec::with_capacity(n);
-            let mut cur = rng.gen_range(0..points.len());
-            for _ in 0..n {
-                out.push(cur);
-                let p = points[cur];
-                let mut best = (0, -1.0f32);
-                for (i, q) in points.iter().enumerate() {
-                    let d = sub(*q, p);
-                    dist[i] = dist[i].min(dot(d, d));
-                    if dist[i] > best.1 {
-                        best = (i, dist[i]);
-                    }
-                }
-                cur = best.0;
-            }
+            let (xs, ys, zs): (Vec<f32>, Vec<f32>, Vec<f32>) =
+                points.iter().map(|p| (p[0], p[1], p[2])).collect();
+            let start = rng.gen_range(0..points.len());
+            let (mut dist, mut out) = (Vec::new(), Vec::with_capacity(n));
+            farthest_points_into(&xs, &ys, &zs, start, n, &mut dist, &mut out);
             out
         }
     }
