@@ -44,6 +44,9 @@ enum Command {
     Simulate(commands::simulate::Args),
     /// Serve detection over HTTP/JSON (POST /detect, GET /health); the model is loaded once.
     Serve(commands::serve::Args),
+    /// Stereo camera pairs: calibrate, reconstruct, measure, register (the `stereo` feature).
+    #[cfg(feature = "stereo")]
+    Stereo(commands::stereo::Args),
 }
 
 fn main() {
@@ -58,6 +61,8 @@ fn main() {
         Command::PlotTraining(a) => commands::plot_training::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Serve(a) => commands::serve::run(a),
+        #[cfg(feature = "stereo")]
+        Command::Stereo(a) => commands::stereo::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

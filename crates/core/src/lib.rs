@@ -5,7 +5,8 @@
 //! into an accuracy report. At run time [`cloud`] loads and preprocesses a point cloud and
 //! [`detect`] turns it into ranked grasps. On real meshes, [`sensing`] simulates the depth sensor,
 //! [`mechanics`] checks grasps against the true mesh, [`datasets`] loads ACRONYM's labels, and
-//! [`object_eval`] runs the object-level protocol over all of them.
+//! [`object_eval`] runs the object-level protocol over all of them. [`stereo`] turns camera pairs
+//! into clouds (OpenCV, behind the `stereo` feature).
 //! Every length is in metres.
 
 pub mod camera;
@@ -26,6 +27,7 @@ pub mod patch;
 pub mod scorer;
 pub mod sensing;
 pub mod simulation;
+pub mod stereo;
 pub mod synth;
 
 pub use constraints::{GraspConstraints, PairGeometry, Violations};

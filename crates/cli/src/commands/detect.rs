@@ -58,13 +58,21 @@ use std::path::{Path, PathBuf};
 pub struct Args {
     /// Point clouds, meshes or depth images: .ply .pcd .obj .stl .npy (N×3 or H×W×3), and with
     /// --intrinsics, depth images (.png 16-bit mm, .npy H×W metres). Several inputs are fused.
-    #[arg(required = true)]
+    #[arg(required_unless_present = "stereo")]
     pub inputs: Vec<PathBuf>,
+    /// A stereo pair as RIG:LEFT:RIGHT (rig file from `stereo calibrate`, left and right image),
+    /// repeatable: each is reconstructed and fused with one viewpoint per rig (needs the `stereo`
+    /// feature). Their --extrinsic files (rig left camera → target) follow the inputs' ones.
+    #[arg(long = "stereo")]
+    pub stereo: Vec<String>,
+    #[cfg(feature = "stereo")]
+    #[command(flatten)]
+    pub sgbm: super::stereo::sgbm_args::SgbmArgs,
     /// Camera intrinsics (3×3 text or a .intr JSON): makes .png/.npy inputs depth images.
     #[arg(long)]
     pub intrinsics: Option<PathBuf>,
-    /// A 4×4 sensor→target transform per input, in input order; outputs are then in the target
-    /// frame (name it with --frame).
+    /// A 4×4 sensor→target transform per input, in input order (then one per --stereo rig);
+    /// outputs are then in the target frame (name it with --frame).
     #[arg(long = "extrinsic")]
     pub extrinsics: Vec<PathBuf>,
     /// Name of the output frame written into the JSON.
@@ -146,12 +154,17 @@ pub struct Args {
     pub timings: bool,
 }
 
-/// The inputs of `a` as the library reads them.
+/// The inputs of `a` as the library reads them (the file inputs, not the stereo pairs).
 pub fn input_set(a: &Args) -> anyhow::Result<InputSet> {
+    let extrinsics = if a.stereo.is_empty() {
+        a.extrinsics.clone()
+    } else {
+        a.extrinsics[..a.extrinsics.len().min(a.inputs.len())].to_vec()
+    };
     Ok(InputSet {
         paths: a.inputs.clone(),
         intrinsics: a.intrinsics.clone(),
-        extrinsics: a.extrinsics.clone(),
+        extrinsics,
         units: a.units.into(),
         mesh_samples: a.mesh_samples,
         seed: a.seed,
@@ -161,11 +174,63 @@ pub fn input_set(a: &Args) -> anyhow::Result<InputSet> {
 /// Loads and fuses every input in the first input's (or the extrinsics' target) frame, printing
 /// the loaders' warnings.
 pub fn load_inputs(a: &Args) -> anyhow::Result<PointCloud> {
+    let stereo = stereo_cloud(a)?;
+    if a.inputs.is_empty() {
+        if let Some(c) = stereo {
+            return Ok(c);
+        }
+    }
     let (cloud, warnings) = input_set(a)?.load()?;
     for w in warnings {
         eprintln!("warning: {w}");
     }
-    Ok(cloud)
+    Ok(match stereo {
+        Some(s) => rcvgrasp_core::cloud::io::fuse(vec![cloud, s]),
+        None => cloud,
+    })
+}
+
+/// The fused cloud of the `--stereo` pairs, `None` without any. Their extrinsics are the
+/// `--extrinsic` files after the inputs' ones: one per input and rig, or none at all.
+#[cfg(feature = "stereo")]
+fn stereo_cloud(a: &Args) -> anyhow::Result<Option<PointCloud>> {
+    use rcvgrasp_core::stereo::views::{stereo_cloud, StereoView};
+    if a.stereo.is_empty() {
+        return Ok(None);
+    }
+    let total = a.inputs.len() + a.stereo.len();
+    if !a.extrinsics.is_empty() && a.extrinsics.len() != total {
+        anyhow::bail!(
+            "{} --extrinsic files for {} inputs and {} --stereo rigs: give one per input and rig (inputs first) or none",
+            a.extrinsics.len(),
+            a.inputs.len(),
+            a.stereo.len()
+        );
+    }
+    let mut views = Vec::with_capacity(a.stereo.len());
+    for (i, spec) in a.stereo.iter().enumerate() {
+        let mut v = StereoView::parse(spec)?;
+        v.extrinsic = a.extrinsics.get(a.inputs.len() + i).cloned();
+        views.push(v);
+    }
+    // Every rig of one run shares the SGBM flags; the width only matters for the OpenCV preset.
+    let width = rcvgrasp_core::stereo::rig_file::Rig::load(&views[0].rig)?.image_size[0];
+    let (cloud, timings) = stereo_cloud(&views, &a.sgbm.options(width))?;
+    if a.timings {
+        for (v, t) in views.iter().zip(timings) {
+            let ms: Vec<String> = t.iter().map(|(s, ms)| format!("{s} {ms:.0} ms")).collect();
+            println!("  stereo {}: {}", v.left.display(), ms.join(", "));
+        }
+    }
+    Ok(Some(cloud))
+}
+
+#[cfg(not(feature = "stereo"))]
+fn stereo_cloud(a: &Args) -> anyhow::Result<Option<PointCloud>> {
+    if a.stereo.is_empty() {
+        return Ok(None);
+    }
+    anyhow::bail!("--stereo needs a build with the `stereo` feature (OpenCV; see the README)")
 }
 
 /// The detection options of `a` as the library checks them.
@@ -298,6 +363,15 @@ pub fn picture(d: &Detection, gripper: &Gripper, path: &Path) -> anyhow::Result<
     )
 }
 
+/// The inputs as named in reports: the files, then each stereo spec.
+fn input_names(a: &Args) -> Vec<String> {
+    a.inputs
+        .iter()
+        .map(|p| p.display().to_string())
+        .chain(a.stereo.iter().cloned())
+        .collect()
+}
+
 pub fn run(a: Args) -> anyhow::Result<()> {
     let gripper = Gripper::load(&a.gripper)?;
     let opts = options(&a);
@@ -308,16 +382,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let cloud = load_inputs(&a)?;
     let d = opts
         .run(cloud, &gripper, scorer.as_ref())
-        .with_context(|| {
-            format!(
-                "detection on {}",
-                a.inputs
-                    .iter()
-                    .map(|p| p.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        })?;
+        .with_context(|| format!("detection on {}", input_names(&a).join(", ")))?;
     print_table(&d);
     if d.grasps.is_empty() {
         if let Some(why) = explain_empty(&d.stats) {
@@ -329,7 +394,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             println!("  {stage:<12} {ms:9.1} ms");
         }
     }
-    let inputs = a.inputs.iter().map(|p| p.display().to_string()).collect();
+    let inputs = input_names(&a);
     let report = GraspReport::new(
         a.frame.clone(),
         inputs,

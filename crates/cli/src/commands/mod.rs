@@ -7,6 +7,8 @@ pub mod plot_training;
 pub mod render;
 pub mod serve;
 pub mod simulate;
+#[cfg(feature = "stereo")]
+pub mod stereo;
 pub mod synth;
 pub mod train;
 
