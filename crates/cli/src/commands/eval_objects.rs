@@ -174,6 +174,7 @@ fn evaluate_object(
         let cloud = match kind {
             CloudKind::Mesh => mesh_cloud(&mesh, mesh_points, seed),
             CloudKind::Rendered => rendered_cloud(&mesh, sensor, seed),
+            CloudKind::Stereo => unreachable!("CloudKind::ALL has no stereo cloud"),
         };
         let cloud = match cloud {
             Ok(c) => c,

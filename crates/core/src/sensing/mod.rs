@@ -4,6 +4,7 @@
 pub mod render;
 pub mod setup;
 pub mod single_view;
+pub mod stereo_render;
 
 pub use render::{
     depth_to_world_cloud, look_at, opposing_cameras, render_depth, render_depth_noisy,

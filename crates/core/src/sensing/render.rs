@@ -79,7 +79,7 @@ impl Camera {
         Intrinsics::from_matrix_unchecked(&self.k)
     }
 
-    fn cam_to_world_dir(&self, d: P3) -> P3 {
+    pub(crate) fn cam_to_world_dir(&self, d: P3) -> P3 {
         add(
             add(scale(self.axis(0), d[0]), scale(self.axis(1), d[1])),
             scale(self.axis(2), d[2]),

@@ -19,6 +19,9 @@ pub enum CloudKind {
     Mesh,
     /// Two opposing noisy depth views, fused.
     Rendered,
+    /// Two opposing synthetic stereo rigs, reconstructed with SGBM and fused (`stereo
+    /// eval-render`; not in [`CloudKind::ALL`], which needs no OpenCV).
+    Stereo,
 }
 
 impl CloudKind {
@@ -27,6 +30,7 @@ impl CloudKind {
         match self {
             CloudKind::Mesh => "mesh",
             CloudKind::Rendered => "rendered",
+            CloudKind::Stereo => "stereo",
         }
     }
 }

@@ -254,7 +254,7 @@ pub fn rectification_of(rig: &Rig) -> Result<[[[f64; 4]; 3]; 2]> {
         &mat_rows(&rig.k2),
         &super::cv::mat_vec(&rig.d2),
         &mat_rows(&rig.r),
-        &super::cv::mat_vec(&rig.t),
+        &mat_rows(&[[rig.t[0]], [rig.t[1]], [rig.t[2]]]),
         size(rig.image_size),
     )?;
     Ok([rows_of::<3, 4>(&rect.p1)?, rows_of::<3, 4>(&rect.p2)?])

@@ -90,7 +90,7 @@ mod tests {
         assert!((e.bad1_valid_pct - 50.0).abs() < 1e-9);
         assert!((e.mae_px - 1.5).abs() < 1e-9);
         // GT stored ×2: 10 means 5 px.
-        let e = disparity_errors(&disp, &[20, 20, 20, 0], 2.0).unwrap();
+        let e = disparity_errors(&disp, &[10, 10, 10, 0], 2.0).unwrap();
         assert!((e.mae_px - (5.5 + 7.5) / 2.0).abs() < 1e-9);
         assert!(disparity_errors(&disp, &[0; 4], 1.0).is_err());
         assert!(disparity_errors(&disp, &[1; 3], 1.0).is_err());

@@ -28,3 +28,7 @@ pub mod views;
 pub mod register;
 #[cfg(all(test, feature = "stereo"))]
 mod tests;
+pub mod chamfer;
+pub mod depth_error;
+#[cfg(feature = "stereo")]
+pub mod eval_render;

@@ -78,11 +78,13 @@ pub fn reconstruct(
         invalid: opts.sgbm.invalid_raw(),
     };
     timings.push(("sgbm", t.elapsed().as_secs_f64() * 1e3));
-    if map.valid_count() == 0 {
+    // Disparity 0 is a point at infinity (the rigs are rectified for zero disparity there).
+    if !map.raw.iter().any(|&r| r > map.invalid && r > 0) {
         return Err(CoreError::file(
             left,
-            "the disparity map has no valid pixel: the pair has no texture SGBM can match, or \
-             the disparity search (--min-disparity, --num-disparities) misses the scene",
+            "the disparity map has no valid pixel (none with a positive disparity): the pair has \
+             no texture SGBM can match, or the disparity search (--min-disparity, \
+             --num-disparities) misses the scene",
         ));
     }
     let t = Instant::now();

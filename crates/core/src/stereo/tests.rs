@@ -64,22 +64,28 @@ fn opencv_chessboard_pairs_calibrate() {
     assert!(p.pairs_used.len() >= 12, "{:?}", p.pairs_rejected);
     assert!(p.rms_px < 0.5, "stereo RMS {}", p.rms_px);
     assert!(p.epipolar_error_px < 0.5, "epipolar {}", p.epipolar_error_px);
-    // Against OpenCV's shipped calibration of the same pairs.
-    let fs = opencv::core::FileStorage::new(
-        &dir.join("intrinsics.yml").to_string_lossy(),
-        opencv::core::FileStorage_READ,
-        "",
-    )
-    .unwrap();
-    for (name, k) in [("M1", c.rig.k1), ("M2", c.rig.k2)] {
-        let m = fs.get(name).unwrap().mat().unwrap();
-        let shipped = super::cv::m3(&m).unwrap();
-        eprintln!("{name} shipped {shipped:?}");
+    // Against OpenCV's shipped calibrations of the same images: the stereo one (intrinsics.yml,
+    // made with the stereo_calib sample's constrained model: one focal length for both cameras,
+    // no tangential distortion) loosely, the free single-camera one (left_intrinsics.yml) tightly.
+    let shipped = |file: &str, key: &str| {
+        let fs = opencv::core::FileStorage::new(
+            &*dir.join(file).to_string_lossy(),
+            opencv::core::FileStorage_READ,
+            "",
+        )
+        .unwrap();
+        super::cv::m3(&fs.get(key).unwrap().mat().unwrap()).unwrap()
+    };
+    let close = |name: &str, k: [[f64; 3]; 3], s: [[f64; 3]; 3], tol: f64| {
+        eprintln!("{name}: ours {k:?} shipped {s:?}");
         for (r, c) in [(0, 0), (1, 1), (0, 2), (1, 2)] {
-            let rel = (k[r][c] - shipped[r][c]).abs() / shipped[r][c];
-            assert!(rel < 0.03, "{name}[{r}][{c}] {} vs shipped {}", k[r][c], shipped[r][c]);
+            let rel = (k[r][c] - s[r][c]).abs() / s[r][c];
+            assert!(rel < tol, "{name}[{r}][{c}] {} vs shipped {}", k[r][c], s[r][c]);
         }
-    }
+    };
+    close("M1", c.rig.k1, shipped("intrinsics.yml", "M1"), 0.03);
+    close("M2", c.rig.k2, shipped("intrinsics.yml", "M2"), 0.03);
+    close("left", c.rig.k1, shipped("left_intrinsics.yml", "camera_matrix"), 0.005);
 }
 
 fn aloe(p: &SgbmParams) -> DisparityErrors {
