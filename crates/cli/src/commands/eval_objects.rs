@@ -78,7 +78,7 @@ pub struct Args {
 }
 
 /// Mesh files under `dir`, recursively, sorted by path.
-fn find_meshes(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+pub fn find_meshes(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
@@ -102,7 +102,7 @@ fn find_meshes(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-fn stem(p: &Path) -> String {
+pub fn stem(p: &Path) -> String {
     p.file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "mesh".into())

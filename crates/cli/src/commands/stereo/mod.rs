@@ -2,6 +2,7 @@
 //! against ground truth, register two rigs (needs the `stereo` feature: OpenCV).
 pub mod calibrate;
 pub mod disparity_error;
+pub mod eval_render;
 pub mod reconstruct;
 pub mod register;
 pub mod sgbm_args;
@@ -22,6 +23,8 @@ pub enum Command {
     DisparityError(disparity_error::Args),
     /// Rig-to-rig transform from one chessboard seen by both rigs' left cameras.
     Register(register::Args),
+    /// Two synthetic rigs per mesh → stereo cloud → depth, Chamfer and grasp precision figures.
+    EvalRender(eval_render::Args),
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -30,6 +33,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         Command::Reconstruct(a) => reconstruct::run(a),
         Command::DisparityError(a) => disparity_error::run(a),
         Command::Register(a) => register::run(a),
+        Command::EvalRender(a) => eval_render::run(a),
     }
 }
 
