@@ -36,7 +36,10 @@ fn refused(a: &[String], expect: &[&str], outputs: &[&Path]) {
 
 /// An 8-bit grey PNG from a pixel function.
 fn png(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> u8) -> PathBuf {
-    let data: Vec<u8> = (0..h).flat_map(|v| (0..w).map(move |u| (u, v))).map(|(u, v)| f(u, v)).collect();
+    let data: Vec<u8> = (0..h)
+        .flat_map(|v| (0..w).map(move |u| (u, v)))
+        .map(|(u, v)| f(u, v))
+        .collect();
     let mut enc = png::Encoder::new(std::fs::File::create(path).unwrap(), w, h);
     enc.set_color(png::ColorType::Grayscale);
     enc.set_depth(png::BitDepth::Eight);
@@ -57,7 +60,11 @@ fn texture(u: i64, v: i64) -> u8 {
 }
 
 fn rig(dir: &Path, w: u32, h: u32) -> PathBuf {
-    let k = [[400.0, 0.0, w as f64 / 2.0], [0.0, 400.0, h as f64 / 2.0], [0.0, 0.0, 1.0]];
+    let k = [
+        [400.0, 0.0, w as f64 / 2.0],
+        [0.0, 400.0, h as f64 / 2.0],
+        [0.0, 0.0, 1.0],
+    ];
     let path = dir.join(format!("rig{w}x{h}.toml"));
     std::fs::write(&path, Rig::ideal(k, [w, h], 0.05).to_toml()).unwrap();
     path
@@ -65,8 +72,12 @@ fn rig(dir: &Path, w: u32, h: u32) -> PathBuf {
 
 /// A fronto-parallel plane at 20 px disparity: with f = 400 px and b = 5 cm, depth 1 m.
 fn plane_pair(dir: &Path) -> (PathBuf, PathBuf) {
-    let l = png(&dir.join("l.png"), 320, 240, |u, v| texture(u as i64, v as i64));
-    let r = png(&dir.join("r.png"), 320, 240, |u, v| texture(u as i64 + 20, v as i64));
+    let l = png(&dir.join("l.png"), 320, 240, |u, v| {
+        texture(u as i64, v as i64)
+    });
+    let r = png(&dir.join("r.png"), 320, 240, |u, v| {
+        texture(u as i64 + 20, v as i64)
+    });
     (l, r)
 }
 
@@ -78,8 +89,18 @@ fn plane_reconstructs_at_its_depth() {
     let out = d.path().join("c.ply");
     let disp = d.path().join("d.png");
     let o = run(&args(&[
-        "stereo", "reconstruct", &p(&l), &p(&r), "--rig", &p(&rig), "--out", &p(&out),
-        "--disparity", &p(&disp), "--num-disparities", "64",
+        "stereo",
+        "reconstruct",
+        &p(&l),
+        &p(&r),
+        "--rig",
+        &p(&rig),
+        "--out",
+        &p(&out),
+        "--disparity",
+        &p(&disp),
+        "--num-disparities",
+        "64",
     ]));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&out).unwrap();
@@ -93,19 +114,36 @@ fn plane_reconstructs_at_its_depth() {
     assert!(z.len() > 40_000, "{} points", z.len());
     let mut s = z.clone();
     s.sort_by(f32::total_cmp);
-    assert!((s[s.len() / 2] - 1.0).abs() < 0.01, "median depth {}", s[s.len() / 2]);
+    assert!(
+        (s[s.len() / 2] - 1.0).abs() < 0.01,
+        "median depth {}",
+        s[s.len() / 2]
+    );
     assert!(disp.exists());
 }
 
 #[test]
 fn images_of_different_sizes_are_refused() {
     let d = tempfile::tempdir().unwrap();
-    let l = png(&d.path().join("l.png"), 320, 240, |u, v| texture(u as i64, v as i64));
-    let r = png(&d.path().join("small.png"), 300, 240, |u, v| texture(u as i64, v as i64));
+    let l = png(&d.path().join("l.png"), 320, 240, |u, v| {
+        texture(u as i64, v as i64)
+    });
+    let r = png(&d.path().join("small.png"), 300, 240, |u, v| {
+        texture(u as i64, v as i64)
+    });
     let rig = rig(d.path(), 320, 240);
     let out = d.path().join("c.ply");
     refused(
-        &args(&["stereo", "reconstruct", &p(&l), &p(&r), "--rig", &p(&rig), "--out", &p(&out)]),
+        &args(&[
+            "stereo",
+            "reconstruct",
+            &p(&l),
+            &p(&r),
+            "--rig",
+            &p(&rig),
+            "--out",
+            &p(&out),
+        ]),
         &["small.png", "300×240", "320×240", "one size"],
         &[&out],
     );
@@ -118,7 +156,16 @@ fn rig_for_another_resolution_is_refused() {
     let rig = rig(d.path(), 640, 480);
     let out = d.path().join("c.ply");
     refused(
-        &args(&["stereo", "reconstruct", &p(&l), &p(&r), "--rig", &p(&rig), "--out", &p(&out)]),
+        &args(&[
+            "stereo",
+            "reconstruct",
+            &p(&l),
+            &p(&r),
+            "--rig",
+            &p(&rig),
+            "--out",
+            &p(&out),
+        ]),
         &["l.png", "320×240", "rig640x480.toml", "640×480"],
         &[&out],
     );
@@ -132,8 +179,18 @@ fn image_without_chessboard_is_named() {
     let out = d.path().join("t.txt");
     refused(
         &args(&[
-            "stereo", "register", "--rig-a", &p(&rig), "--image-a", &p(&blank), "--rig-b",
-            &p(&rig), "--image-b", &p(&blank), "--out", &p(&out),
+            "stereo",
+            "register",
+            "--rig-a",
+            &p(&rig),
+            "--image-a",
+            &p(&blank),
+            "--rig-b",
+            &p(&rig),
+            "--image-b",
+            &p(&blank),
+            "--out",
+            &p(&out),
         ]),
         &["blank.png", "no 9×6 chessboard found"],
         &[&out],
@@ -147,8 +204,18 @@ fn too_few_valid_pairs_are_refused() {
     let mut lefts = vec!["--left".to_string()];
     let mut rights = vec!["--right".to_string()];
     for i in 0..4 {
-        lefts.push(p(&png(&d.path().join(format!("left{i}.png")), 160, 120, |u, _| (u % 256) as u8)));
-        rights.push(p(&png(&d.path().join(format!("right{i}.png")), 160, 120, |_, _| 90)));
+        lefts.push(p(&png(
+            &d.path().join(format!("left{i}.png")),
+            160,
+            120,
+            |u, _| (u % 256) as u8,
+        )));
+        rights.push(p(&png(
+            &d.path().join(format!("right{i}.png")),
+            160,
+            120,
+            |_, _| 90,
+        )));
     }
     a.extend(lefts);
     a.extend(rights);
@@ -156,7 +223,13 @@ fn too_few_valid_pairs_are_refused() {
     a.extend(args(&["--out", &p(&out)]));
     refused(
         &a,
-        &["too few valid pairs to calibrate: 0 of 4", "need at least 4", "no 9×6 chessboard found in", "left0.png", "right3.png"],
+        &[
+            "too few valid pairs to calibrate: 0 of 4",
+            "need at least 4",
+            "no 9×6 chessboard found in",
+            "left0.png",
+            "right3.png",
+        ],
         &[&out],
     );
 }
@@ -171,8 +244,16 @@ fn disparity_without_valid_pixel_is_refused() {
     let disp = d.path().join("d.png");
     refused(
         &args(&[
-            "stereo", "reconstruct", &p(&l), &p(&r), "--rig", &p(&rig), "--out", &p(&out),
-            "--disparity", &p(&disp),
+            "stereo",
+            "reconstruct",
+            &p(&l),
+            &p(&r),
+            "--rig",
+            &p(&rig),
+            "--out",
+            &p(&out),
+            "--disparity",
+            &p(&disp),
         ]),
         &["flat_l.png", "no valid pixel"],
         &[&out, &disp],
@@ -190,8 +271,15 @@ fn non_rigid_extrinsic_is_refused() {
     let spec = format!("{}:{}:{}", p(&rig), p(&l), p(&r));
     refused(
         &args(&[
-            "detect", "--stereo", &spec, "--extrinsic", &p(&scaled), "--scorer", "analytic",
-            "--out", &p(&out),
+            "detect",
+            "--stereo",
+            &spec,
+            "--extrinsic",
+            &p(&scaled),
+            "--scorer",
+            "analytic",
+            "--out",
+            &p(&out),
         ]),
         &["scaled.txt", "not orthonormal"],
         &[&out],

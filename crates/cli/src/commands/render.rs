@@ -61,6 +61,59 @@ pub struct Args {
     pub units: super::UnitsArg,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Render two opposing synthetic stereo rigs instead of depth views: grey left/right PNGs of
+    /// the textured, Lambertian-shaded mesh on a textured table, their exact rig files,
+    /// rig → mesh extrinsics and the true left depth (`rig_{0,1}/`), for `stereo reconstruct` and
+    /// `detect --stereo`. Uses the --stereo-* flags, --distance and --seed.
+    #[arg(long)]
+    pub stereo: bool,
+    /// Stereo image width (the thesis' Raspberry Pi HQ cameras: 1920 × 1080).
+    #[arg(long, default_value_t = 1920, value_parser = super::bounds::image_side)]
+    pub stereo_width: usize,
+    #[arg(long, default_value_t = 1080, value_parser = super::bounds::image_side)]
+    pub stereo_height: usize,
+    /// Stereo focal length (px).
+    #[arg(long, default_value_t = 1400.0)]
+    pub stereo_focal_px: f32,
+    /// Stereo baseline (mm).
+    #[arg(long, default_value_t = 60.0)]
+    pub baseline_mm: f32,
+    /// Sensor noise σ of the stereo images (grey levels of 255).
+    #[arg(long, default_value_t = 2.0)]
+    pub noise_grey: f32,
+}
+
+/// `--stereo`: both rigs' files under `out/rig_{0,1}/`, written only once both are rendered.
+fn run_stereo(a: &Args, mesh: &rcvgrasp_core::mesh::TriMesh) -> anyhow::Result<()> {
+    use rcvgrasp_core::sensing::stereo_render::{render_stereo_rigs, StereoSetup};
+    let setup = StereoSetup {
+        width: a.stereo_width,
+        height: a.stereo_height,
+        f: a.stereo_focal_px,
+        baseline: a.baseline_mm / 1000.0,
+        distance: a.distance,
+        noise_grey: a.noise_grey,
+        seed: a.seed,
+    };
+    let shots = render_stereo_rigs(mesh, &setup)?;
+    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    for (i, s) in shots.iter().enumerate() {
+        let d = a.out.join(format!("rig_{i}"));
+        std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
+        let seen = s.object.iter().filter(|&&o| o).count();
+        eprintln!(
+            "rig {i}: {seen} left pixels see the object, camera at {:?}",
+            [s.pose[0][3], s.pose[1][3], s.pose[2][3]]
+        );
+        files.extend(s.files(&d));
+    }
+    let refs: Vec<(&Path, Vec<u8>)> = files
+        .iter_mut()
+        .map(|(p, b)| (p.as_path(), std::mem::take(b)))
+        .collect();
+    write_all(&refs)?;
+    eprintln!("wrote two stereo rigs to {}", a.out.display());
+    Ok(())
 }
 
 /// The sensor the flags describe.
@@ -105,6 +158,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let units = a.units.into();
     let setup = setup(&a)?;
     let mesh = load_mesh(&a.mesh, units)?;
+    if a.stereo {
+        std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+        return run_stereo(&a, &mesh);
+    }
     let cams = setup.cameras(&mesh, a.views)?;
     let index = MeshIndex::new(&mesh)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;

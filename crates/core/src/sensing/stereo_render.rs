@@ -163,7 +163,10 @@ pub fn render_stereo_rigs(mesh: &TriMesh, setup: &StereoSetup) -> Result<[Stereo
     let (table, plane) = table_under(mesh)?;
     let table_z = -plane[3];
     let scene = MeshIndex::new(&merged(mesh, &table))?;
-    let (cx, cy) = ((setup.width as f32 - 1.0) / 2.0, (setup.height as f32 - 1.0) / 2.0);
+    let (cx, cy) = (
+        (setup.width as f32 - 1.0) / 2.0,
+        (setup.height as f32 - 1.0) / 2.0,
+    );
     let k = [[setup.f, 0.0, cx], [0.0, setup.f, cy], [0.0, 0.0, 1.0]];
     let lefts = opposing_cameras(mesh, setup.distance, k, setup.width, setup.height)?;
     let mut shots = Vec::with_capacity(2);
@@ -195,6 +198,33 @@ pub fn render_stereo_rigs(mesh: &TriMesh, setup: &StereoSetup) -> Result<[Stereo
     Ok([a, b])
 }
 
+impl StereoShot {
+    /// The rig's files under `dir`: `left.png`, `right.png` (8-bit grey), `rig.toml`,
+    /// `extrinsic.txt` (4×4 left camera → mesh frame, the text `--extrinsic` reads) and
+    /// `depth.npy` (true left depth, metres, 0 = none).
+    pub fn files(&self, dir: &std::path::Path) -> Vec<(std::path::PathBuf, Vec<u8>)> {
+        let (w, h) = (
+            self.rig.image_size[0] as usize,
+            self.rig.image_size[1] as usize,
+        );
+        let extrinsic: String = self
+            .pose
+            .iter()
+            .map(|row| row.map(|v| v.to_string()).join(" ") + "\n")
+            .collect();
+        vec![
+            (dir.join("left.png"), grey_png(&self.left, w, h)),
+            (dir.join("right.png"), grey_png(&self.right, w, h)),
+            (dir.join("rig.toml"), self.rig.to_toml().into_bytes()),
+            (dir.join("extrinsic.txt"), extrinsic.into_bytes()),
+            (
+                dir.join("depth.npy"),
+                crate::cloud::io::encode_npy_f32(&[h, w], &self.depth),
+            ),
+        ]
+    }
+}
+
 /// An 8-bit grey PNG of a rendered image.
 pub fn grey_png(pixels: &[u8], width: usize, height: usize) -> Vec<u8> {
     let mut out = Vec::new();
@@ -224,10 +254,23 @@ mod tests {
             })
             .collect();
         let t = vec![
-            [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-            [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5],
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6],
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7],
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5],
         ];
-        TriMesh { vertices: v, triangles: t }
+        TriMesh {
+            vertices: v,
+            triangles: t,
+        }
     }
 
     #[test]
@@ -255,13 +298,25 @@ mod tests {
             assert!(sd > 10.0, "grey sd {sd}");
             assert_ne!(s.left, s.right);
             // Depth at the object is about the camera distance minus the half size.
-            let d: Vec<f32> = s.depth.iter().zip(&s.object).filter(|(_, &o)| o).map(|(&d, _)| d).collect();
-            assert!(d.iter().all(|&z| (0.4..0.5).contains(&z)), "depths {:?}", &d[..5]);
+            let d: Vec<f32> = s
+                .depth
+                .iter()
+                .zip(&s.object)
+                .filter(|(_, &o)| o)
+                .map(|(&d, _)| d)
+                .collect();
+            assert!(
+                d.iter().all(|&z| (0.4..0.5).contains(&z)),
+                "depths {:?}",
+                &d[..5]
+            );
         }
         // The rigs face each other.
-        assert!(dot(
-            [a.pose[0][2], a.pose[1][2], a.pose[2][2]],
-            [b.pose[0][2], b.pose[1][2], b.pose[2][2]]
-        ) < -0.5);
+        assert!(
+            dot(
+                [a.pose[0][2], a.pose[1][2], a.pose[2][2]],
+                [b.pose[0][2], b.pose[1][2], b.pose[2][2]]
+            ) < -0.5
+        );
     }
 }

@@ -106,14 +106,27 @@ pub fn calibrate(pairs: &[(PathBuf, PathBuf)], board: &Board) -> Result<Calibrat
         let (mut k, mut d) = (Mat::default(), Mat::default());
         let (mut rv, mut tv) = (Vector::<Mat>::new(), Vector::<Mat>::new());
         let rms = opencv::calib3d::calibrate_camera(
-            &objects, pts, sz, &mut k, &mut d, &mut rv, &mut tv, 0, crit(30)?,
+            &objects,
+            pts,
+            sz,
+            &mut k,
+            &mut d,
+            &mut rv,
+            &mut tv,
+            0,
+            crit(30)?,
         )
         .map_err(on_input("camera calibration"))?;
         Ok((k, d, rms))
     };
     let (mut k1, mut d1, rms_left) = mono(&left_pts)?;
     let (mut k2, mut d2, rms_right) = mono(&right_pts)?;
-    let (mut r, mut t, mut e, mut f) = (Mat::default(), Mat::default(), Mat::default(), Mat::default());
+    let (mut r, mut t, mut e, mut f) = (
+        Mat::default(),
+        Mat::default(),
+        Mat::default(),
+        Mat::default(),
+    );
     // Joint refinement from the per-camera solutions (more stable than solving all at once).
     let rms = opencv::calib3d::stereo_calibrate(
         &objects,

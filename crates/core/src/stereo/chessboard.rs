@@ -38,7 +38,8 @@ impl Board {
 /// sub-pixel accuracy; `None` when the whole board is not found.
 pub fn find_corners(img: &Mat, board: &Board, path: &Path) -> Result<Option<Vector<Point2f>>> {
     let mut corners = Vector::<Point2f>::new();
-    let flags = opencv::calib3d::CALIB_CB_ADAPTIVE_THRESH | opencv::calib3d::CALIB_CB_NORMALIZE_IMAGE;
+    let flags =
+        opencv::calib3d::CALIB_CB_ADAPTIVE_THRESH | opencv::calib3d::CALIB_CB_NORMALIZE_IMAGE;
     let pattern = Size::new(board.cols as i32, board.rows as i32);
     let found = opencv::calib3d::find_chessboard_corners(img, pattern, &mut corners, flags)
         .map_err(on_file(path, "chessboard detection failed"))?;

@@ -120,8 +120,7 @@ pub(crate) fn values(m: &Mat) -> Result<Vec<f64>> {
     let mut f = Mat::default();
     m.convert_to(&mut f, opencv::core::CV_64F, 1.0, 0.0)
         .map_err(on_input("matrix conversion"))?;
-    Ok(f
-        .reshape(1, 1)
+    Ok(f.reshape(1, 1)
         .and_then(|r| r.to_vec_2d::<f64>())
         .map_err(on_input("matrix conversion"))?
         .concat())

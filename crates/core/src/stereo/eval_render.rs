@@ -12,10 +12,10 @@ use crate::detect::gripper::Gripper;
 use crate::detect::output::write_all;
 use crate::error::{CoreError, Result};
 use crate::mesh::TriMesh;
-use crate::object_eval::{evaluate_method, Method, MeshTruth, MethodResult, ProtocolConfig};
+use crate::object_eval::{evaluate_method, MeshTruth, Method, MethodResult, ProtocolConfig};
 use crate::patch::PatchSpec;
 use crate::scorer::PairScorer;
-use crate::sensing::stereo_render::{grey_png, render_stereo_rigs, StereoSetup};
+use crate::sensing::stereo_render::{render_stereo_rigs, StereoSetup};
 use crate::sensing::{rendered_cloud, CloudKind, SensorSetup};
 use serde::Serialize;
 use std::path::Path;
@@ -40,8 +40,8 @@ pub struct StereoObjectResult {
     pub rendered: MethodResult,
 }
 
-/// Renders `mesh` (named `name`) with `setup`, writes `dir/rig_{0,1}/{left,right}.png`,
-/// `rig.toml` and `extrinsic.txt` (rig → mesh frame), reconstructs with `opts`, and evaluates.
+/// Renders `mesh` (named `name`) with `setup`, writes each rig's files to `dir/rig_{0,1}/`
+/// ([`crate::sensing::stereo_render::StereoShot::files`]), reconstructs with `opts`, and evaluates.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_stereo_object(
     mesh: &TriMesh,
@@ -65,35 +65,21 @@ pub fn evaluate_stereo_object(
         let rig_dir = dir.join(format!("rig_{i}"));
         std::fs::create_dir_all(&rig_dir)
             .map_err(|e| CoreError::io(&rig_dir, "cannot create folder", e))?;
-        let (l, r, rp, ep) = (
-            rig_dir.join("left.png"),
-            rig_dir.join("right.png"),
-            rig_dir.join("rig.toml"),
-            rig_dir.join("extrinsic.txt"),
-        );
-        let extrinsic: String = s
-            .pose
+        let files = s.files(&rig_dir);
+        let refs: Vec<(&Path, Vec<u8>)> = files
             .iter()
-            .map(|row| {
-                row.iter()
-                    .map(|v| v.to_string())
-                    .collect::<Vec<_>>()
-                    .join(" ")
-                    + "\n"
-            })
+            .map(|(p, b)| (p.as_path(), b.clone()))
             .collect();
-        write_all(&[
-            (&l, grey_png(&s.left, setup.width, setup.height)),
-            (&r, grey_png(&s.right, setup.width, setup.height)),
-            (&rp, s.rig.to_toml().into_bytes()),
-            (&ep, extrinsic.into_bytes()),
-        ])?;
+        write_all(&refs)?;
+        let (l, r, rp) = (&files[0].0, &files[1].0, &files[2].0);
         let t = Instant::now();
-        let mut rec = reconstruct(&l, &r, &s.rig, &rp, opts)?;
+        let mut rec = reconstruct(l, r, &s.rig, rp, opts)?;
         reconstruct_ms.push(t.elapsed().as_secs_f64() * 1e3);
-        depth.push(depth_errors(&rec.depth, &s.depth, &s.object).ok_or_else(|| {
-            CoreError::Input(format!("{name}: rig {i} does not see the object"))
-        })?);
+        depth.push(
+            depth_errors(&rec.depth, &s.depth, &s.object).ok_or_else(|| {
+                CoreError::Input(format!("{name}: rig {i} does not see the object"))
+            })?,
+        );
         let t = extrinsics_from_matrix(&s.pose).map_err(CoreError::Input)?;
         apply_extrinsic(&mut rec.cloud, t);
         clouds.push(rec.cloud);
@@ -123,8 +109,15 @@ pub fn evaluate_stereo_object(
     let m = Method::Scorer(scorer);
     let stereo = evaluate_method(&object, CloudKind::Stereo, &truth, &m, spec, gripper, cfg)?;
     let rendered_c = rendered_cloud(mesh, &SensorSetup::default(), cfg.detect.seed)?;
-    let rendered =
-        evaluate_method(&rendered_c, CloudKind::Rendered, &truth, &m, spec, gripper, cfg)?;
+    let rendered = evaluate_method(
+        &rendered_c,
+        CloudKind::Rendered,
+        &truth,
+        &m,
+        spec,
+        gripper,
+        cfg,
+    )?;
     Ok(StereoObjectResult {
         object: name.to_string(),
         depth,

@@ -9,26 +9,26 @@ pub mod rig_file;
 
 #[cfg(feature = "stereo")]
 pub mod calibrate;
+pub mod chamfer;
 #[cfg(feature = "stereo")]
 pub mod chessboard;
 #[cfg(feature = "stereo")]
 pub mod cv;
+pub mod depth_error;
 pub mod disparity_error;
 pub mod disparity_map;
+#[cfg(feature = "stereo")]
+pub mod eval_render;
 #[cfg(feature = "stereo")]
 pub mod reconstruct;
 #[cfg(feature = "stereo")]
 pub mod rectify;
+#[cfg(feature = "stereo")]
+pub mod register;
 pub mod reproject;
 #[cfg(feature = "stereo")]
 pub mod sgbm;
-#[cfg(feature = "stereo")]
-pub mod views;
-#[cfg(feature = "stereo")]
-pub mod register;
 #[cfg(all(test, feature = "stereo"))]
 mod tests;
-pub mod chamfer;
-pub mod depth_error;
 #[cfg(feature = "stereo")]
-pub mod eval_render;
+pub mod views;

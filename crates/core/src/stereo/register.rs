@@ -11,12 +11,16 @@ use std::path::Path;
 
 /// The board → left camera transform of the board seen in `image` by `rig` (4×4, metres), and
 /// the RMS reprojection error (px) of the fitted pose.
-pub fn board_pose(image: &Path, rig: &Rig, rig_path: &Path, board: &Board) -> Result<(Matrix4<f64>, f64)> {
+pub fn board_pose(
+    image: &Path,
+    rig: &Rig,
+    rig_path: &Path,
+    board: &Board,
+) -> Result<(Matrix4<f64>, f64)> {
     let (img, size) = read_image(image, false)?;
     rig.check_size(size, image, rig_path)?;
-    let corners = find_corners(&img, board, image)?.ok_or_else(|| {
-        CoreError::file(image, format!("no {} chessboard found", board.label()))
-    })?;
+    let corners = find_corners(&img, board, image)?
+        .ok_or_else(|| CoreError::file(image, format!("no {} chessboard found", board.label())))?;
     let k = mat_rows(&rig.k1);
     let d = mat_vec(&rig.d1);
     let obj = board.object_points();
@@ -33,7 +37,10 @@ pub fn board_pose(image: &Path, rig: &Rig, rig_path: &Path, board: &Board) -> Re
     )
     .map_err(on_file(image, "board pose (solvePnP)"))?;
     if !ok {
-        return Err(CoreError::file(image, "board pose (solvePnP) did not converge"));
+        return Err(CoreError::file(
+            image,
+            "board pose (solvePnP) did not converge",
+        ));
     }
     let mut rm = Mat::default();
     let mut jac = Mat::default();

@@ -111,8 +111,8 @@ impl Rig {
     pub fn load(path: &Path) -> Result<Rig> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| CoreError::io(path, "cannot read rig file", e))?;
-        let rig: Rig = toml::from_str(&text)
-            .map_err(|e| CoreError::parse(path, "malformed rig file", e))?;
+        let rig: Rig =
+            toml::from_str(&text).map_err(|e| CoreError::parse(path, "malformed rig file", e))?;
         rig.validate().map_err(|m| CoreError::file(path, m))?;
         Ok(rig)
     }
@@ -141,7 +141,13 @@ impl Rig {
     pub fn ideal(k: M3, image_size: [u32; 2], baseline: f64) -> Rig {
         let (f, cx, cy) = (k[0][0], k[0][2], k[1][2]);
         let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        let p = |tx: f64| [[f, 0.0, cx, tx], [0.0, k[1][1], cy, 0.0], [0.0, 0.0, 1.0, 0.0]];
+        let p = |tx: f64| {
+            [
+                [f, 0.0, cx, tx],
+                [0.0, k[1][1], cy, 0.0],
+                [0.0, 0.0, 1.0, 0.0],
+            ]
+        };
         Rig {
             image_size,
             k1: k,
@@ -211,7 +217,10 @@ mod tests {
         let p = dir.path().join("bad.toml");
         std::fs::write(&p, "image_size = [1, 2]\n").unwrap();
         let e = Rig::load(&p).unwrap_err().to_string();
-        assert!(e.contains("bad.toml") && e.contains("malformed rig file"), "{e}");
+        assert!(
+            e.contains("bad.toml") && e.contains("malformed rig file"),
+            "{e}"
+        );
         let mut rig = Rig::ideal(k(), [1920, 1080], 0.06);
         rig.t = [0.0; 3];
         std::fs::write(&p, rig.to_toml()).unwrap();
@@ -222,6 +231,9 @@ mod tests {
             .check_size([640, 480], Path::new("l.png"), Path::new("r.toml"))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("l.png") && e.contains("640×480") && e.contains("1920×1080"), "{e}");
+        assert!(
+            e.contains("l.png") && e.contains("640×480") && e.contains("1920×1080"),
+            "{e}"
+        );
     }
 }

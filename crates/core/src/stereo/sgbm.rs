@@ -123,7 +123,9 @@ impl SgbmParams {
             ));
         }
         if self.uniqueness_ratio < 0 || self.speckle_window_size < 0 || self.speckle_range < 0 {
-            return Err("uniqueness-ratio, speckle-window-size and speckle-range must be ≥ 0".into());
+            return Err(
+                "uniqueness-ratio, speckle-window-size and speckle-range must be ≥ 0".into(),
+            );
         }
         if self.pre_filter_cap < 1 || self.pre_filter_cap > 63 {
             return Err(format!(

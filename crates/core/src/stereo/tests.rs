@@ -23,8 +23,16 @@ fn ideal_rig_is_what_stereo_rectify_gives() {
     let [p1, p2] = rectification_of(&rig).unwrap();
     for r in 0..3 {
         for c in 0..4 {
-            assert!((p1[r][c] - rig.p1[r][c]).abs() < 1e-6, "P1 {p1:?} vs {:?}", rig.p1);
-            assert!((p2[r][c] - rig.p2[r][c]).abs() < 1e-6, "P2 {p2:?} vs {:?}", rig.p2);
+            assert!(
+                (p1[r][c] - rig.p1[r][c]).abs() < 1e-6,
+                "P1 {p1:?} vs {:?}",
+                rig.p1
+            );
+            assert!(
+                (p2[r][c] - rig.p2[r][c]).abs() < 1e-6,
+                "P2 {p2:?} vs {:?}",
+                rig.p2
+            );
         }
     }
 }
@@ -63,7 +71,11 @@ fn opencv_chessboard_pairs_calibrate() {
     eprintln!("K1 {:?}\nK2 {:?}", c.rig.k1, c.rig.k2);
     assert!(p.pairs_used.len() >= 12, "{:?}", p.pairs_rejected);
     assert!(p.rms_px < 0.5, "stereo RMS {}", p.rms_px);
-    assert!(p.epipolar_error_px < 0.5, "epipolar {}", p.epipolar_error_px);
+    assert!(
+        p.epipolar_error_px < 0.5,
+        "epipolar {}",
+        p.epipolar_error_px
+    );
     // Against OpenCV's shipped calibrations of the same images: the stereo one (intrinsics.yml,
     // made with the stereo_calib sample's constrained model: one focal length for both cameras,
     // no tangential distortion) loosely, the free single-camera one (left_intrinsics.yml) tightly.
@@ -80,12 +92,22 @@ fn opencv_chessboard_pairs_calibrate() {
         eprintln!("{name}: ours {k:?} shipped {s:?}");
         for (r, c) in [(0, 0), (1, 1), (0, 2), (1, 2)] {
             let rel = (k[r][c] - s[r][c]).abs() / s[r][c];
-            assert!(rel < tol, "{name}[{r}][{c}] {} vs shipped {}", k[r][c], s[r][c]);
+            assert!(
+                rel < tol,
+                "{name}[{r}][{c}] {} vs shipped {}",
+                k[r][c],
+                s[r][c]
+            );
         }
     };
     close("M1", c.rig.k1, shipped("intrinsics.yml", "M1"), 0.03);
     close("M2", c.rig.k2, shipped("intrinsics.yml", "M2"), 0.03);
-    close("left", c.rig.k1, shipped("left_intrinsics.yml", "camera_matrix"), 0.005);
+    close(
+        "left",
+        c.rig.k1,
+        shipped("left_intrinsics.yml", "camera_matrix"),
+        0.005,
+    );
 }
 
 fn aloe(p: &SgbmParams) -> DisparityErrors {

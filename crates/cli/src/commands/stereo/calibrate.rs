@@ -90,7 +90,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             k[1][1],
             k[0][2],
             k[1][2],
-            d.iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>()
+            d.iter()
+                .map(|v| (v * 1e4).round() / 1e4)
+                .collect::<Vec<_>>()
         );
     }
     write_all(&[(a.out.as_path(), r.to_toml().into_bytes())])?;

@@ -134,9 +134,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
     }
     let n = rows.len() as f64;
-    let mean = |f: &dyn Fn(&StereoObjectResult) -> Option<f64>| {
-        rows.iter().filter_map(f).sum::<f64>() / n
-    };
+    let mean =
+        |f: &dyn Fn(&StereoObjectResult) -> Option<f64>| rows.iter().filter_map(f).sum::<f64>() / n;
     let _ = writeln!(
         md,
         "| **mean** | {:.2} | {:.2} | {:.1} | | {:.2} (mean) | {:.0} % | {:.0} % | {:.0} |",
