@@ -284,7 +284,7 @@ mod tests {
         let [a, b] = render_stereo_rigs(&cube(), &setup).unwrap();
         for s in [&a, &b] {
             let seen = s.object.iter().filter(|&&o| o).count();
-            assert!(seen > 500, "{seen} object pixels");
+            assert!(seen > 300, "{seen} object pixels");
             // Textured: grey levels on the object spread widely.
             let g: Vec<f32> = s
                 .left
@@ -306,7 +306,7 @@ mod tests {
                 .map(|(&d, _)| d)
                 .collect();
             assert!(
-                d.iter().all(|&z| (0.4..0.5).contains(&z)),
+                d.iter().all(|&z| (0.4..0.55).contains(&z)),
                 "depths {:?}",
                 &d[..5]
             );

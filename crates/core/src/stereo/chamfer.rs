@@ -57,3 +57,38 @@ pub fn chamfer(points: &[P3], mesh: &TriMesh, samples: usize, seed: u64) -> Resu
         chamfer_mm: (acc + comp) / 2.0,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chamfer_of_a_shifted_sample_is_the_shift() {
+        // A 10 cm square at z = 0; its samples lifted by 2 mm are 2 mm from it both ways.
+        let mesh = TriMesh {
+            vertices: vec![
+                [0.0, 0.0, 0.0],
+                [0.1, 0.0, 0.0],
+                [0.1, 0.1, 0.0],
+                [0.0, 0.1, 0.0],
+            ],
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let pts: Vec<P3> = sample_mesh(&mesh, 20_000, 1)
+            .unwrap()
+            .points
+            .iter()
+            .map(|p| [p[0], p[1], 0.002])
+            .collect();
+        let c = chamfer(&pts, &mesh, 5_000, 2).unwrap();
+        assert!((c.accuracy_mm - 2.0).abs() < 1e-3, "{c:?}");
+        assert!(c.completeness_mm > 2.0 && c.completeness_mm < 2.3, "{c:?}");
+        // Half the square missing: completeness grows, accuracy does not.
+        let half: Vec<P3> = pts.iter().copied().filter(|p| p[0] < 0.05).collect();
+        let h = chamfer(&half, &mesh, 5_000, 2).unwrap();
+        assert!(
+            (h.accuracy_mm - 2.0).abs() < 1e-3 && h.completeness_mm > 10.0,
+            "{h:?}"
+        );
+    }
+}

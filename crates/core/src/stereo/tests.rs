@@ -127,3 +127,65 @@ fn aloe_disparity_errors() {
     assert!(sample.mae_px < 3.0 && ours.mae_px < 3.0);
     assert!(sample.coverage_pct > 70.0);
 }
+
+#[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
+#[test]
+fn register_recovers_the_calibrated_right_camera() {
+    // The right camera of the calibrated pair stands in for a second rig's left camera: the
+    // board-pose registration must give back the stereo calibration's right → left transform.
+    let dir = data("opencv_chessboard_pairs");
+    let ids = [1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 14];
+    let pairs: Vec<_> = ids
+        .iter()
+        .map(|i| {
+            (
+                dir.join(format!("left{i:02}.jpg")),
+                dir.join(format!("right{i:02}.jpg")),
+            )
+        })
+        .collect();
+    let board = Board {
+        cols: 9,
+        rows: 6,
+        square_m: 0.025,
+    };
+    let rig_a = calibrate(&pairs, &board).unwrap().rig;
+    let mut rig_b = rig_a.clone();
+    rig_b.k1 = rig_a.k2;
+    rig_b.d1 = rig_a.d2.clone();
+    let p = std::path::Path::new("rig.toml");
+    let placements: Vec<(&std::path::Path, &std::path::Path)> = pairs
+        .iter()
+        .map(|(l, r)| (l.as_path(), r.as_path()))
+        .collect();
+    let reg = super::register::rig_to_rig((&rig_a, p), (&rig_b, p), &placements, &board).unwrap();
+    let one =
+        super::register::rig_to_rig((&rig_a, p), (&rig_b, p), &placements[..1], &board).unwrap();
+    let m = reg.b_to_a;
+    let errs = reg
+        .pose_rms_px
+        .iter()
+        .fold([0.0f64; 2], |a, e| [a[0].max(e[0]), a[1].max(e[1])]);
+    // x_r = R x_l + T, so right → left is (Rᵀ, −Rᵀ T).
+    let r = nalgebra::Matrix3::from_fn(|i, j| rig_a.r[i][j]);
+    let t = nalgebra::Vector3::from_column_slice(&rig_a.t);
+    let want_t = -(r.transpose() * t);
+    let got_t = m.fixed_view::<3, 1>(0, 3).into_owned();
+    let got_r = m.fixed_view::<3, 3>(0, 0).into_owned();
+    let angle = ((got_r * r).trace() - 1.0).clamp(-2.0, 2.0) / 2.0;
+    let one_t = one.b_to_a.fixed_view::<3, 1>(0, 3).into_owned();
+    eprintln!(
+        "translation {got_t:?} vs {want_t:?} (one placement: {:.2} mm off, all 13: {:.2} mm off); \
+         spread {:?}; worst pose RMS {errs:?} px",
+        1e3 * (one_t - want_t).norm(),
+        1e3 * (got_t - want_t).norm(),
+        reg.spread
+    );
+    assert!((got_t - want_t).norm() < 0.001, "{got_t:?} vs {want_t:?}");
+    assert!(
+        angle.acos().to_degrees() < 0.5,
+        "rotation off by {}°",
+        angle.acos().to_degrees()
+    );
+    assert!(errs[0] < 1.5 && errs[1] < 1.5, "{errs:?}");
+}

@@ -11,15 +11,16 @@ pub struct Args {
     /// Rig A (the target frame).
     #[arg(long)]
     pub rig_a: PathBuf,
-    /// Rig A's left image showing the board.
-    #[arg(long)]
-    pub image_a: PathBuf,
+    /// Rig A's left image showing the board; repeat for more board placements (averaged),
+    /// in the order of --image-b.
+    #[arg(long, required = true)]
+    pub image_a: Vec<PathBuf>,
     /// Rig B (the rig whose frame is moved).
     #[arg(long)]
     pub rig_b: PathBuf,
-    /// Rig B's left image showing the same board, unmoved.
-    #[arg(long)]
-    pub image_b: PathBuf,
+    /// Rig B's left image showing the same board placement, one per --image-a.
+    #[arg(long, required = true)]
+    pub image_b: Vec<PathBuf>,
     /// Inner corners of the board, COLSxROWS.
     #[arg(long, default_value = "9x6", value_parser = super::parse_board)]
     pub board: (u32, u32),
@@ -39,14 +40,34 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         rows: a.board.1,
         square_m: a.square_mm / 1000.0,
     };
-    let (m, [ea, eb]) = rig_to_rig(
-        (&rig_a, &a.rig_a, &a.image_a),
-        (&rig_b, &a.rig_b, &a.image_b),
-        &board,
-    )
-    .context("rig registration")?;
-    println!("board pose RMS reprojection error: rig A {ea:.3} px, rig B {eb:.3} px");
-    let text = matrix_text(&m);
+    if a.image_a.len() != a.image_b.len() {
+        anyhow::bail!(
+            "{} --image-a for {} --image-b: give one image of each rig per board placement",
+            a.image_a.len(),
+            a.image_b.len()
+        );
+    }
+    let placements: Vec<_> = a
+        .image_a
+        .iter()
+        .zip(&a.image_b)
+        .map(|(x, y)| (x.as_path(), y.as_path()))
+        .collect();
+    let reg = rig_to_rig((&rig_a, &a.rig_a), (&rig_b, &a.rig_b), &placements, &board)
+        .context("rig registration")?;
+    for ((ia, _), [ea, eb]) in placements.iter().zip(&reg.pose_rms_px) {
+        println!(
+            "{}: board pose RMS reprojection error rig A {ea:.3} px, rig B {eb:.3} px",
+            ia.display()
+        );
+    }
+    println!(
+        "{} placements; largest deviation from the mean: {:.2} mm, {:.3}°",
+        placements.len(),
+        1e3 * reg.spread.0,
+        reg.spread.1
+    );
+    let text = matrix_text(&reg.b_to_a);
     print!("rig B → rig A:\n{text}");
     write_all(&[(a.out.as_path(), text.into_bytes())])?;
     eprintln!("wrote {}", a.out.display());
