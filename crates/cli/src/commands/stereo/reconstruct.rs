@@ -1,8 +1,9 @@
 //! `rcvgrasp stereo reconstruct`: a left/right pair + rig → cloud (PLY) and disparity (PNG).
 use super::sgbm_args::SgbmArgs;
 use anyhow::Context;
-use rcvgrasp_core::cloud::io::encode_ply_ascii;
+use rcvgrasp_core::cloud::io::{encode_ply_ascii, read_npy_f32};
 use rcvgrasp_core::detect::output::write_all;
+use rcvgrasp_core::stereo::depth_error::depth_errors;
 use rcvgrasp_core::stereo::reconstruct::reconstruct;
 use rcvgrasp_core::stereo::rig_file::Rig;
 use std::path::{Path, PathBuf};
@@ -28,6 +29,10 @@ pub struct Args {
     /// Print per-stage timings.
     #[arg(long)]
     pub timings: bool,
+    /// True depth of the left (rectified) image, H×W .npy in metres, 0 = unknown (as `render
+    /// --stereo` writes it): prints the depth error of the reconstruction.
+    #[arg(long)]
+    pub depth_truth: Option<PathBuf>,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -57,6 +62,29 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             println!("  {stage:<10} {ms:9.1} ms");
         }
         println!("  {:<10} {total:9.1} ms", "total");
+    }
+    if let Some(t) = &a.depth_truth {
+        let (shape, truth) = read_npy_f32(t)?;
+        if shape.len() < 2 || shape[0] * shape[1] != r.depth.len() {
+            anyhow::bail!(
+                "{}: shape {shape:?} does not match the {}×{} images",
+                t.display(),
+                r.disparity.width,
+                r.disparity.height
+            );
+        }
+        let mask = vec![true; truth.len()];
+        match depth_errors(&r.depth, &truth, &mask) {
+            Some(e) => println!(
+                "depth error vs {}: median {:.2} mm, p90 {:.2} mm, {:.1} % of {} true-depth pixels reconstructed",
+                t.display(),
+                e.median_mm,
+                e.p90_mm,
+                e.valid_pct,
+                e.pixels
+            ),
+            None => anyhow::bail!("{}: no pixel has a true depth", t.display()),
+        }
     }
     let comment = format!(
         "rcvgrasp stereo reconstruct {} {}; metres, left camera frame, viewpoint 0 0 0",

@@ -42,7 +42,7 @@ pub use depth::{
 };
 pub use mesh::{load_obj, load_stl, sample_mesh};
 pub(crate) use npy::check_npy_header_length;
-pub use npy::{encode_npy_f32, load_npy_points};
+pub use npy::{encode_npy_f32, load_npy_points, read_npy_f32};
 pub use pcd::load_pcd;
 pub use ply::{encode_ply_ascii, load_ply, Loaded};
 

@@ -56,7 +56,7 @@ pub(crate) fn check_npy_header_length(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// A float `.npy` array read in C order: `(shape, values as f32)`.
-pub(super) fn read_npy_f32(path: &Path) -> Result<(Vec<usize>, Vec<f32>)> {
+pub fn read_npy_f32(path: &Path) -> Result<(Vec<usize>, Vec<f32>)> {
     use npyz::{NpyFile, Order};
 
     let bytes = read_bytes(path)?;
