@@ -650,3 +650,15 @@ mod simulate {
         assert!(v["mass_kg"].as_f64().unwrap() > 0.02);
     }
 }
+
+#[test]
+fn crop_needs_six_numbers() {
+    let demo = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/demo/006_mustard_bottle.ply"
+    ));
+    refused(
+        &detect(&demo, &["--crop", "-0.1,0,0"]),
+        "--crop takes six numbers x0,y0,z0,x1,y1,z1, got 3",
+    );
+}

@@ -120,8 +120,8 @@ pub struct Args {
     /// Skip statistical outlier removal.
     #[arg(long)]
     pub keep_outliers: bool,
-    /// Workspace crop box in metres: x0,y0,z0,x1,y1,z1.
-    #[arg(long, value_delimiter = ',', num_args = 6)]
+    /// Workspace crop box in metres: x0,y0,z0,x1,y1,z1 (comma-separated, negatives allowed).
+    #[arg(long, value_delimiter = ',', num_args = 1, allow_hyphen_values = true)]
     pub crop: Option<Vec<f32>>,
     /// Remove the dominant plane (a table) with this inlier distance in mm. On a single view the
     /// plane stays an obstacle: no gripper part may cross it.
@@ -252,10 +252,11 @@ pub fn options(a: &Args) -> DetectOptions {
         all_pairs: a.all_pairs,
         voxel_mm: a.voxel_mm,
         keep_outliers: a.keep_outliers,
-        // clap takes exactly six numbers (`num_args = 6`).
+        // `run` refuses any other count than six.
         crop: a
             .crop
             .as_ref()
+            .filter(|v| v.len() == 6)
             .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]),
         remove_plane_mm: a.remove_plane_mm,
         views: a.views.into(),
@@ -373,6 +374,12 @@ fn input_names(a: &Args) -> Vec<String> {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
+    if let Some(c) = a.crop.as_ref().filter(|c| c.len() != 6) {
+        anyhow::bail!(
+            "--crop takes six numbers x0,y0,z0,x1,y1,z1, got {}",
+            c.len()
+        );
+    }
     let gripper = Gripper::load(&a.gripper)?;
     let opts = options(&a);
     opts.config()?;
