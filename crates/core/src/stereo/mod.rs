@@ -20,6 +20,8 @@ pub mod disparity_map;
 #[cfg(feature = "stereo")]
 pub mod eval_render;
 #[cfg(feature = "stereo")]
+pub mod icp_refine;
+#[cfg(feature = "stereo")]
 pub mod reconstruct;
 #[cfg(feature = "stereo")]
 pub mod rectify;

@@ -31,6 +31,9 @@ impl Default for ReconstructOptions {
     }
 }
 
+/// Stage name → milliseconds, in the order the stages ran.
+pub type StageTimes = Vec<(&'static str, f64)>;
+
 /// A reconstructed pair.
 pub struct Reconstruction {
     /// Metres, left camera frame, viewpoint at its origin.
@@ -38,8 +41,7 @@ pub struct Reconstruction {
     pub disparity: DisparityMap,
     /// Rectified-left depth per pixel (m), NaN where no point was kept.
     pub depth: Vec<f32>,
-    /// Stage → milliseconds.
-    pub timings_ms: Vec<(&'static str, f64)>,
+    pub timings_ms: StageTimes,
 }
 
 /// Reconstructs the pair `left`/`right` with the rig read from `rig_path`. Errors name the file:

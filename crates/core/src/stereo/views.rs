@@ -1,6 +1,6 @@
 //! Several stereo rigs → one cloud: each pair reconstructed in its left camera's frame, moved by
 //! its rig → target extrinsic, fused with one viewpoint per rig (what `detect --stereo` runs on).
-use super::reconstruct::{reconstruct, ReconstructOptions};
+use super::reconstruct::{reconstruct, ReconstructOptions, StageTimes};
 use super::rig_file::Rig;
 use crate::cloud::io::{apply_extrinsic, fuse, load_extrinsic};
 use crate::cloud::PointCloud;
@@ -40,7 +40,7 @@ impl StereoView {
 pub fn stereo_cloud(
     views: &[StereoView],
     opts: &ReconstructOptions,
-) -> Result<(PointCloud, Vec<Vec<(&'static str, f64)>>)> {
+) -> Result<(PointCloud, Vec<StageTimes>)> {
     let mut prepared = Vec::with_capacity(views.len());
     for v in views {
         let rig = Rig::load(&v.rig)?;

@@ -1,7 +1,9 @@
 //! `rcvgrasp stereo register`: rig B → rig A transform from one chessboard both rigs see.
 use anyhow::Context;
 use rcvgrasp_core::detect::output::write_all;
+use rcvgrasp_core::cloud::io::{load_cloud, LoadOptions, Units};
 use rcvgrasp_core::stereo::chessboard::Board;
+use rcvgrasp_core::stereo::icp_refine::refine;
 use rcvgrasp_core::stereo::register::{matrix_text, rig_to_rig};
 use rcvgrasp_core::stereo::rig_file::Rig;
 use std::path::PathBuf;
@@ -27,6 +29,10 @@ pub struct Args {
     /// Side of one square (mm).
     #[arg(long, default_value_t = 25.0)]
     pub square_mm: f64,
+    /// Refine with ICP on the two rigs' clouds (`stereo reconstruct` outputs, each in its own
+    /// rig's frame, overlapping in part): rig A's cloud, then rig B's.
+    #[arg(long, num_args = 2, value_names = ["CLOUD_A", "CLOUD_B"])]
+    pub icp: Option<Vec<PathBuf>>,
     /// 4×4 rig B → rig A transform to write (the text `detect --extrinsic` reads).
     #[arg(long)]
     pub out: PathBuf,
@@ -67,7 +73,24 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         1e3 * reg.spread.0,
         reg.spread.1
     );
-    let text = matrix_text(&reg.b_to_a);
+    let mut m = reg.b_to_a;
+    if let Some(c) = &a.icp {
+        let load = |p: &PathBuf| -> anyhow::Result<Vec<[f32; 3]>> {
+            let opts = LoadOptions {
+                mesh_samples: 100_000,
+                seed: 0,
+                units: Units::Metres,
+            };
+            Ok(load_cloud(p, &opts)?.0.points)
+        };
+        let fit = refine(&m, &load(&c[0])?, &load(&c[1])?).context("ICP refinement")?;
+        println!(
+            "ICP: corrected by {:.2} mm and {:.3}°; median distance of B's points to A's {:.2} → {:.2} mm",
+            fit.correction_mm, fit.correction_deg, fit.median_before_mm, fit.median_after_mm
+        );
+        m = fit.b_to_a;
+    }
+    let text = matrix_text(&m);
     print!("rig B → rig A:\n{text}");
     write_all(&[(a.out.as_path(), text.into_bytes())])?;
     eprintln!("wrote {}", a.out.display());
