@@ -1,7 +1,7 @@
 //! `rcvgrasp stereo register`: rig B → rig A transform from one chessboard both rigs see.
 use anyhow::Context;
-use rcvgrasp_core::detect::output::write_all;
 use rcvgrasp_core::cloud::io::{load_cloud, LoadOptions, Units};
+use rcvgrasp_core::detect::output::write_all;
 use rcvgrasp_core::stereo::chessboard::Board;
 use rcvgrasp_core::stereo::icp_refine::refine;
 use rcvgrasp_core::stereo::register::{matrix_text, rig_to_rig};
