@@ -434,6 +434,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             .inputs
             .iter()
             .map(|p| p.file_name().unwrap_or(p.as_os_str()).to_string_lossy())
+            .chain(a.stereo.iter().map(|s| s.as_str().into()))
             .collect::<Vec<_>>()
             .join(", ");
         let page = crate::viewer::pages::detect_page(&d, &gripper, &inputs);
