@@ -71,7 +71,7 @@ pub fn sim_object(
     path: &Path,
     cfg: &SimConfig,
 ) -> anyhow::Result<(SimObject, MeshIndex)> {
-    let object = SimObject::with_resolution(mesh, cfg.density_kg_m3, cfg.vhacd_resolution)
+    let object = SimObject::with_shape(mesh, cfg.density_kg_m3, cfg.object_shape)
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let index = MeshIndex::new(mesh)?;
     Ok((object, index))

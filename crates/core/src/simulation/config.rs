@@ -1,6 +1,7 @@
 //! The trial protocol's physical constants, stated once: friction, density, time step, lift and
 //! the shake sequence. Defaults follow ACRONYM's protocol (close, lift, shake; success = the object
 //! is still between the fingers) with household magnitudes; none was tuned on results.
+use super::object_body::ObjectShape;
 use crate::{CoreError, Result};
 use serde::Serialize;
 
@@ -91,6 +92,10 @@ pub struct SimConfig {
     pub density_kg_m3: f32,
     /// Physics step (s): 240 Hz, rapier's solver at its default iterations.
     pub dt_s: f32,
+    /// Rapier's solver substeps per step (its `num_solver_iterations`). 16, not rapier's 4: at 4
+    /// a finger capped at 70 N pressed a box with 87 N (the solver's residual, 24 % over the cap,
+    /// inflating friction too), at 16 with 74 N (traced on the primitive box).
+    pub solver_iterations: usize,
     /// Contact stiffness as rapier's natural frequency (Hz). Rapier's default (30 Hz) is soft:
     /// its stiffness scales with the bodies' masses, so a finger pressing with 70 N sinks
     /// millimetres into a light object; 1 kHz keeps that under rapier's allowed error.
@@ -98,8 +103,8 @@ pub struct SimConfig {
     /// Rapier's length unit (m): its allowed penetration (0.001 units) and contact prediction
     /// distance (0.002 units) scale with it. 0.1 m for household objects ~10 cm across.
     pub length_unit_m: f32,
-    /// VHACD voxel resolution of the object's convex decomposition (parry's default 64).
-    pub vhacd_resolution: u32,
+    /// The object's contact geometry: VHACD convex parts (default, 64³ voxels) or its triangles.
+    pub object_shape: ObjectShape,
     /// Longest closing phase (s) before the trial gives up on the fingers stopping.
     pub max_close_s: f32,
     /// Settling after the fingers stop, still without gravity (s).
@@ -121,9 +126,10 @@ impl Default for SimConfig {
             friction: 0.5,
             density_kg_m3: 400.0,
             dt_s: 1.0 / 240.0,
+            solver_iterations: 16,
             contact_frequency_hz: 1000.0,
             length_unit_m: 0.1,
-            vhacd_resolution: 64,
+            object_shape: ObjectShape::default(),
             max_close_s: 1.5,
             settle_s: 0.1,
             lift_m: 0.10,
@@ -141,9 +147,14 @@ impl SimConfig {
             ("friction", self.friction, 0.0, 10.0),
             ("density", self.density_kg_m3, 1.0, 50_000.0),
             ("dt", self.dt_s, 1e-5, 0.05),
+            (
+                "solver iterations",
+                self.solver_iterations as f32,
+                1.0,
+                256.0,
+            ),
             ("contact frequency", self.contact_frequency_hz, 1.0, 1e5),
             ("length unit", self.length_unit_m, 1e-3, 10.0),
-            ("VHACD resolution", self.vhacd_resolution as f32, 8.0, 512.0),
             ("closing time", self.max_close_s, 0.01, 60.0),
             ("settle time", self.settle_s, 0.0, 60.0),
             ("lift", self.lift_m, 0.0, 2.0),
@@ -155,6 +166,13 @@ impl SimConfig {
             if !(v.is_finite() && v >= lo && v <= hi) {
                 return Err(CoreError::Input(format!(
                     "simulation {name} must be in [{lo}, {hi}], got {v}"
+                )));
+            }
+        }
+        if let ObjectShape::ConvexParts { resolution } = self.object_shape {
+            if !(8..=512).contains(&resolution) {
+                return Err(CoreError::Input(format!(
+                    "VHACD resolution must be in [8, 512], got {resolution}"
                 )));
             }
         }

@@ -1,9 +1,17 @@
 //! The gripper in the physics world: the palm on a kinematic hand body that follows the
-//! protocol's trajectory, and two finger bodies on prismatic joints along the closing axis, each
-//! driven by a velocity motor (the preset's closing speed) whose force is capped at the preset's
-//! force limit, so a stalled finger squeezes with exactly that force. The boxes are the ones the
-//! detector's collision check uses ([`gripper_boxes`]): pads are flat faces, the finger width
-//! across the closing axis.
+//! protocol's trajectory, and two finger bodies on prismatic joints along the closing axis. The
+//! boxes are the ones the detector's collision check uses ([`gripper_boxes`]): pads are flat faces,
+//! the finger width across the closing axis.
+//!
+//! The two fingers are driven independently, each by a velocity motor at the preset's closing
+//! speed whose force is capped at the preset's limit, so a stalled finger squeezes with exactly
+//! that force. A mimic coupling (finger 1 slaved to finger 0's mirror image by a stiff velocity
+//! servo) was tried and measured worse: the servo's one-step lag made the follower chatter
+//! (±0.1–0.3 m/s) and shook the squeezed mustard bottle out before the lift.
+//!
+//! The hand is a velocity-based kinematic body given, each step, the velocity that takes it to
+//! the next pose: with a position-based one the joints saw the hand jump at the end of the step
+//! and the fingers trailed it by one step of motion (2.9 mm at the 1 g shake's peak speed, traced).
 //!
 //! Each finger's moving mass is the object's mass (at least 20 g, a Panda finger): rapier's
 //! iterative solver lets a squeezed object creep when finger and object masses differ by an
@@ -53,6 +61,7 @@ pub struct GripperBodies {
     pub hand: RigidBodyHandle,
     pub fingers: [RigidBodyHandle; 2],
     pub finger_colliders: [ColliderHandle; 2],
+    pub palm_collider: ColliderHandle,
     /// How far each finger may travel inward before its pad reaches the centre plane (m).
     pub travel_m: f32,
     pub half_thickness_m: f32,
@@ -60,6 +69,12 @@ pub struct GripperBodies {
     pub finger_y: [f32; 2],
     /// Each finger's speed relative to the hand (m/s), updated by `measure`.
     pub speed_m_s: [f32; 2],
+    /// How far each finger has left its joint's line (approach and binormal offsets, m): the
+    /// joints' own error, which should stay far below a millimetre.
+    pub off_axis_m: [f32; 2],
+    /// Each finger's centre along the approach axis in the hand frame (m).
+    pub finger_x: [f32; 2],
+    open_xz: [[f32; 2]; 2],
 }
 
 /// Gripper colliders touch only the object (group 2), never each other.
@@ -91,12 +106,12 @@ pub fn insert_gripper(
 ) -> GripperBodies {
     let [f_plus, f_minus, palm] = gripper_boxes(g, width);
     let hand = bodies.insert(
-        RigidBodyBuilder::kinematic_position_based()
+        RigidBodyBuilder::kinematic_velocity_based()
             .position(hand_pose)
             .can_sleep(false),
     );
     let (pc, ph) = centre_half(&palm);
-    colliders.insert_with_parent(
+    let palm_collider = colliders.insert_with_parent(
         ColliderBuilder::cuboid(ph.x, ph.y, ph.z)
             .translation(pc)
             .friction(friction)
@@ -140,10 +155,11 @@ pub fn insert_gripper(
             .local_anchor1(Point::from(c))
             .local_anchor2(Point::origin())
             .limits(limits)
+            .contacts_enabled(false);
+        let joint = joint
             .motor_model(MotorModel::ForceBased)
             .motor_velocity(velocity, damping)
-            .motor_max_force(act.force_limit_n)
-            .contacts_enabled(false);
+            .motor_max_force(act.force_limit_n);
         joints.insert(hand, body, joint, true);
         fingers[k] = body;
         finger_y[k] = c.y;
@@ -152,10 +168,17 @@ pub fn insert_gripper(
         hand,
         fingers,
         finger_colliders,
+        palm_collider,
         travel_m,
         half_thickness_m: h0.y,
         finger_y,
         speed_m_s: [0.0; 2],
+        off_axis_m: [0.0; 2],
+        finger_x: std::array::from_fn(|k| centre_half(&[f_plus, f_minus][k]).0.x),
+        open_xz: std::array::from_fn(|k| {
+            let (c, _) = centre_half(&[f_plus, f_minus][k]);
+            [c.x, c.z]
+        }),
     }
 }
 
@@ -167,14 +190,25 @@ impl GripperBodies {
         let axis = hand.position().rotation * Vector::y();
         for k in 0..2 {
             let f = &bodies[self.fingers[k]];
-            self.finger_y[k] = (inv * f.position()).translation.y;
+            let local = (inv * f.position()).translation;
+            self.finger_y[k] = local.y;
+            self.finger_x[k] = local.x;
+            self.off_axis_m[k] = (local.x - self.open_xz[k][0]).hypot(local.z - self.open_xz[k][1]);
             self.speed_m_s[k] = (f.linvel() - hand.linvel()).dot(&axis);
         }
     }
 
     /// Sends the hand (and with it, through the joints, the fingers) to `hand_pose`.
-    pub fn drive(&mut self, bodies: &mut RigidBodySet, hand_pose: Isometry<Real>) {
-        bodies[self.hand].set_next_kinematic_position(hand_pose);
+    pub fn drive(&mut self, bodies: &mut RigidBodySet, hand_pose: Isometry<Real>, dt: f32) {
+        let hand = &mut bodies[self.hand];
+        let now = *hand.position();
+        // Rapier turns a body about its centre of mass (the palm's, here): the linear velocity
+        // is that point's.
+        let com = hand.mass_properties().local_mprops.local_com;
+        let linvel = (hand_pose * com - now * com) / dt;
+        let angvel = (hand_pose.rotation * now.rotation.inverse()).scaled_axis() / dt;
+        hand.set_linvel(linvel, true);
+        hand.set_angvel(angvel, true);
     }
 
     /// Opening between the pads (m).

@@ -8,6 +8,7 @@ pub mod grasps_file;
 pub mod gripper_bodies;
 pub mod object_body;
 pub mod protocol;
+pub mod trace;
 pub mod trial;
 
 #[cfg(test)]
@@ -16,5 +17,6 @@ mod tests;
 pub use batch::{run_trials, TrialBatch};
 pub use config::{default_shake, ShakeKind, ShakeStage, SimConfig};
 pub use gripper_bodies::Actuation;
-pub use object_body::{check_solid, SimObject, SolidProblem};
-pub use trial::{rigid_rotation, run_trial, Outcome, SimGrasp, TrialResult};
+pub use object_body::{check_solid, ObjectShape, SimObject, SolidProblem};
+pub use trace::TraceStep;
+pub use trial::{rigid_rotation, run_trial, run_trial_traced, Outcome, SimGrasp, TrialResult};

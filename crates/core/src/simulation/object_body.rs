@@ -1,22 +1,41 @@
-//! The object as a rigid body: a closed mesh's convex decomposition (parry's VHACD) for contact,
-//! and mass, centre of mass and inertia from the mesh's own enclosed volume at a stated density.
-//! Built once per mesh and shared by every trial on it (the decomposition is the slow part).
+//! The object as a rigid body: parry's VHACD convex decomposition of the closed mesh for contact
+//! (or, as an option, the mesh's own triangles), and mass, centre of mass and inertia from the
+//! mesh's enclosed volume at a stated density. Built once per mesh and shared by every trial on it.
+//!
+//! Why convex parts stay the default although they over-cover the surface by up to a voxel and
+//! fill the chord of curved thin walls: on the triangles a pad touches dozens of triangles, each a
+//! manifold of its own, and rapier's friction held worse and 7× slower (traced: the mustard
+//! bottle slid 12 mm along the pads under a 0.5 g shake; on the first 100 ACRONYM mug grasps the
+//! jaws closed through the mug on 28 % of the trials with triangles, 39 % with convex parts,
+//! at 1.8 vs 12.4 trials/s).
 use crate::mesh::TriMesh;
 use crate::{CoreError, Result};
 use parry3d::mass_properties::MassProperties;
 use parry3d::math::Point;
-use parry3d::shape::SharedShape;
+use parry3d::shape::{SharedShape, TriMeshFlags};
 use parry3d::transformation::vhacd::VHACDParameters;
 use std::collections::HashMap;
 
 /// Smallest enclosed volume simulated (1 cm³): below it the mesh is a sheet, not a solid.
 pub const MIN_VOLUME_M3: f64 = 1e-6;
 
-/// A mesh ready to simulate: validated, decomposed, with its mass properties.
+/// The object's contact geometry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObjectShape {
+    /// The mesh's triangles, one-sided (outward normals) with internal edges fixed, so a pad is
+    /// pushed out along the true surface normal and thin walls keep their thickness.
+    Mesh,
+    /// parry's VHACD convex decomposition at this voxel resolution (parry's default 64).
+    ConvexParts { resolution: u32 },
+}
+
+/// A mesh ready to simulate: validated, with its contact shape and mass properties.
 #[derive(Clone)]
 pub struct SimObject {
-    /// Compound of convex parts in the mesh frame.
+    /// The triangle mesh or the compound of convex parts, in the mesh frame.
     pub shape: SharedShape,
+    pub kind: ObjectShape,
     pub parts: usize,
     pub volume_m3: f64,
     pub mass_properties: MassProperties,
@@ -89,15 +108,15 @@ pub fn check_solid(mesh: &TriMesh) -> std::result::Result<f64, SolidProblem> {
 }
 
 impl SimObject {
-    /// Decomposes `mesh` (metres, closed) and computes its mass properties at `density_kg_m3`.
-    /// VHACD with parry's defaults (64³ voxels, concavity 0.01 of the object's size, flood fill):
-    /// handles and cavities keep their shape to about a voxel.
+    /// `mesh` (metres, closed) decomposed at parry's default resolution, with its mass
+    /// properties at `density_kg_m3`.
     pub fn new(mesh: &TriMesh, density_kg_m3: f32) -> Result<Self> {
-        Self::with_resolution(mesh, density_kg_m3, VHACDParameters::default().resolution)
+        Self::with_shape(mesh, density_kg_m3, ObjectShape::default())
     }
 
-    /// [`SimObject::new`] at another VHACD voxel resolution.
-    pub fn with_resolution(mesh: &TriMesh, density_kg_m3: f32, resolution: u32) -> Result<Self> {
+    /// [`SimObject::new`] with another contact shape. VHACD runs with parry's defaults besides
+    /// the resolution (concavity 0.01 of the object's size, flood fill).
+    pub fn with_shape(mesh: &TriMesh, density_kg_m3: f32, kind: ObjectShape) -> Result<Self> {
         let volume_m3 =
             check_solid(mesh).map_err(|e| CoreError::Input(format!("cannot simulate: {e}")))?;
         if !(density_kg_m3.is_finite() && density_kg_m3 > 0.0) {
@@ -110,17 +129,26 @@ impl SimObject {
             .iter()
             .map(|v| Point::new(v[0], v[1], v[2]))
             .collect();
-        let params = VHACDParameters {
-            resolution,
-            ..VHACDParameters::default()
-        };
-        let shape =
-            SharedShape::convex_decomposition_with_params(&vertices, &mesh.triangles, &params);
-        let parts = shape.as_compound().map_or(1, |c| c.shapes().len());
         let mass_properties =
             MassProperties::from_trimesh(density_kg_m3, &vertices, &mesh.triangles);
+        let shape = match kind {
+            ObjectShape::Mesh => SharedShape::trimesh_with_flags(
+                vertices,
+                mesh.triangles.clone(),
+                TriMeshFlags::FIX_INTERNAL_EDGES,
+            ),
+            ObjectShape::ConvexParts { resolution } => {
+                let params = VHACDParameters {
+                    resolution,
+                    ..VHACDParameters::default()
+                };
+                SharedShape::convex_decomposition_with_params(&vertices, &mesh.triangles, &params)
+            }
+        };
+        let parts = shape.as_compound().map_or(1, |c| c.shapes().len());
         Ok(Self {
             shape,
+            kind,
             parts,
             volume_m3,
             mass_properties,
@@ -163,5 +191,13 @@ mod tests {
         let flat = box_mesh([0.0; 3], [0.02, 0.02, 0.0]);
         assert!(SimObject::new(&flat, 500.0).is_err());
         assert!(SimObject::new(&box_mesh([0.0; 3], [0.02; 3]), f32::NAN).is_err());
+    }
+}
+
+impl Default for ObjectShape {
+    fn default() -> Self {
+        Self::ConvexParts {
+            resolution: VHACDParameters::default().resolution,
+        }
     }
 }

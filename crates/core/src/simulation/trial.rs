@@ -6,12 +6,13 @@ use super::config::SimConfig;
 use super::gripper_bodies::{insert_gripper, Actuation, GripperBodies, OBJECT_GROUPS};
 use super::object_body::SimObject;
 use super::protocol::{lifted, shaken};
+use super::trace::TraceStep;
 use crate::detect::gripper::Gripper;
 use crate::detect::pose::CLEARANCE;
 use crate::geometry::P3;
 use crate::mechanics::{collides_with_mesh, MeshIndex};
 use crate::{CoreError, Result};
-use rapier3d::na::{Matrix3, UnitQuaternion};
+use rapier3d::na::{Matrix3, Rotation3, UnitQuaternion};
 use rapier3d::prelude::*;
 use serde::Serialize;
 
@@ -86,7 +87,11 @@ pub fn rigid_rotation(r: &[[f32; 3]; 3]) -> Result<UnitQuaternion<Real>> {
             "rotation {r:?} is not a rigid rotation (orthonormal, determinant +1)"
         )));
     }
-    Ok(UnitQuaternion::from_matrix(&m))
+    // Exact conversion (nalgebra's `from_matrix` iterates from the identity and stalls at
+    // half-turns: a grasp rotated 180° was simulated unrotated, its palm inside the object).
+    Ok(UnitQuaternion::from_rotation_matrix(
+        &Rotation3::from_matrix_unchecked(m),
+    ))
 }
 
 /// A rapier world with the object at rest in the mesh frame and the open gripper.
@@ -104,6 +109,10 @@ struct World {
     object: RigidBodyHandle,
     object_collider: ColliderHandle,
     time: f32,
+    /// Steps recorded when tracing, under the current `phase`.
+    trace: Option<Vec<TraceStep>>,
+    phase: String,
+    start_rotation: UnitQuaternion<Real>,
 }
 
 impl World {
@@ -132,6 +141,55 @@ impl World {
             .is_some_and(|p| p.has_any_active_contact)
     }
 
+    /// Normal force (N), active contact points and deepest penetration (m) between `c` and the
+    /// object over the last step.
+    fn pad_contact(&self, c: ColliderHandle) -> (f32, usize, f32) {
+        let Some(pair) = self.narrow.contact_pair(c, self.object_collider) else {
+            return (0.0, 0, 0.0);
+        };
+        let force = pair.total_impulse_magnitude() / self.params.dt;
+        let points = pair
+            .manifolds
+            .iter()
+            .map(|m| m.data.solver_contacts.len())
+            .sum();
+        let depth = pair
+            .find_deepest_contact()
+            .map_or(0.0, |(_, c)| (-c.dist).max(0.0));
+        (force, points, depth)
+    }
+
+    fn record(&mut self, g: &GripperBodies) {
+        if self.trace.is_none() {
+            return;
+        }
+        let hand = *self.bodies[g.hand].position();
+        let com = hand.inverse() * self.object_com();
+        let turn = (hand.rotation.inverse() * self.bodies[self.object].position().rotation)
+            .angle_to(&self.start_rotation);
+        let c = g.finger_colliders.map(|c| self.pad_contact(c));
+        let step = TraceStep {
+            t: self.time,
+            phase: self.phase.clone(),
+            pad_y_m: [
+                g.finger_y[0] - g.half_thickness_m,
+                g.finger_y[1] + g.half_thickness_m,
+            ],
+            finger_speed_m_s: g.speed_m_s,
+            finger_off_axis_m: g.off_axis_m,
+            pad_force_n: c.map(|c| c.0),
+            palm_force_n: self.pad_contact(g.palm_collider).0,
+            pad_contacts: c.map(|c| c.1),
+            pad_penetration_m: c.map(|c| c.2),
+            object_com_hand_m: [com.x, com.y, com.z],
+            object_along_pads_m: com.x - (g.finger_x[0] + g.finger_x[1]) / 2.0,
+            object_turn_rad: turn,
+        };
+        if let Some(t) = &mut self.trace {
+            t.push(step);
+        }
+    }
+
     fn object_com(&self) -> Point<Real> {
         // Rapier keeps the centre of mass in world coordinates.
         *self.bodies[self.object].center_of_mass()
@@ -147,6 +205,19 @@ pub fn run_trial(
     act: Actuation,
     grasp: &SimGrasp,
     cfg: &SimConfig,
+) -> Result<TrialResult> {
+    run_trial_traced(object, index, gripper, act, grasp, cfg, None)
+}
+
+/// [`run_trial`], recording every physics step into `trace` when given.
+pub fn run_trial_traced(
+    object: &SimObject,
+    index: &MeshIndex,
+    gripper: &Gripper,
+    act: Actuation,
+    grasp: &SimGrasp,
+    cfg: &SimConfig,
+    trace: Option<&mut Vec<TraceStep>>,
 ) -> Result<TrialResult> {
     let q = rigid_rotation(&grasp.rotation)?;
     if !(grasp.position.iter().all(|v| v.is_finite())
@@ -201,6 +272,8 @@ pub fn run_trial(
     let params = IntegrationParameters {
         dt: cfg.dt_s,
         contact_natural_frequency: cfg.contact_frequency_hz,
+        num_solver_iterations: std::num::NonZeroUsize::new(cfg.solver_iterations.max(1))
+            .expect("at least one"),
         length_unit: cfg.length_unit_m,
         ..IntegrationParameters::default()
     };
@@ -218,87 +291,102 @@ pub fn run_trial(
         object: object_body,
         object_collider,
         time: 0.0,
+        trace: trace.is_some().then(Vec::new),
+        phase: "close".into(),
+        start_rotation: q.inverse(),
     };
     let steps = |s: f32| (s / cfg.dt_s).round().max(1.0) as usize;
     // One step: the hand sent to its next pose, physics, then the fingers' state read back.
     let advance = |w: &mut World, g: &mut GripperBodies, pose: Isometry<Real>, gravity: f32| {
-        g.drive(&mut w.bodies, pose);
+        g.drive(&mut w.bodies, pose, w.params.dt);
         w.step(gravity);
         g.measure(&w.bodies);
+        w.record(g);
     };
     let labels = cfg.stage_labels();
-    let held = |w: &World, g: &GripperBodies| g.finger_colliders.iter().all(|&c| w.touches(c));
+    let mut protocol = || -> TrialResult {
+        let held = |w: &World, g: &GripperBodies| g.finger_colliders.iter().all(|&c| w.touches(c));
 
-    // Close: until both fingers have stopped (speed below 2 % of the closing speed for 5 steps).
-    let mut still = 0;
-    for _ in 0..steps(cfg.max_close_s) {
-        advance(&mut w, &mut g, start, 0.0);
-        let moving = g
-            .speed_m_s
-            .iter()
-            .any(|v| v.abs() > 0.02 * act.closing_speed_m_s);
-        still = if moving { 0 } else { still + 1 };
-        if still >= 5 && w.time > 0.02 {
-            break;
+        // Close: until both fingers have stopped (speed below 2 % of the closing speed for 5 steps).
+        let mut still = 0;
+        for _ in 0..steps(cfg.max_close_s) {
+            advance(&mut w, &mut g, start, 0.0);
+            let moving = g
+                .speed_m_s
+                .iter()
+                .any(|v| v.abs() > 0.02 * act.closing_speed_m_s);
+            still = if moving { 0 } else { still + 1 };
+            if still >= 5 && w.time > 0.02 {
+                break;
+            }
         }
-    }
-    for _ in 0..steps(cfg.settle_s) {
-        advance(&mut w, &mut g, start, 0.0);
-    }
-    let closed_width_m = g.opening();
-    let fail = |w: &World, outcome, stages_held: usize, slip_m: f32| TrialResult {
-        outcome,
-        stages_held,
-        failed_stage: labels.get(stages_held).cloned(),
-        margin: stages_held as f32 + 0.5 / (1.0 + 1000.0 * slip_m),
-        slip_m,
-        closed_width_m,
-        sim_time_s: w.time,
-    };
-    if !held(&w, &g) || closed_width_m < 1e-3 {
-        let mut r = fail(&w, Outcome::Missed, 0, 0.0);
-        r.margin = 0.0;
-        return Ok(r);
-    }
-    // The object's centre of mass relative to the pads (hand frame, from the pads' midpoint,
-    // which moves along the closing axis when the object sits off-centre).
-    let hand_frame_com = |w: &World, g: &GripperBodies| {
-        (w.bodies[g.hand].position().inverse() * w.object_com()).coords - g.pad_midpoint()
-    };
-    let com0 = hand_frame_com(&w, &g);
-    let slip = |w: &World, g: &GripperBodies| (hand_frame_com(w, g) - com0).norm();
+        w.phase = "settle".into();
+        for _ in 0..steps(cfg.settle_s) {
+            advance(&mut w, &mut g, start, 0.0);
+        }
+        let closed_width_m = g.opening();
+        let fail = |w: &World, outcome, stages_held: usize, slip_m: f32| TrialResult {
+            outcome,
+            stages_held,
+            failed_stage: labels.get(stages_held).cloned(),
+            margin: stages_held as f32 + 0.5 / (1.0 + 1000.0 * slip_m),
+            slip_m,
+            closed_width_m,
+            sim_time_s: w.time,
+        };
+        if !held(&w, &g) || closed_width_m < 1e-3 {
+            let mut r = fail(&w, Outcome::Missed, 0, 0.0);
+            r.margin = 0.0;
+            return r;
+        }
+        // The object's centre of mass relative to the pads (hand frame, from the pads' midpoint,
+        // which moves along the closing axis when the object sits off-centre).
+        let hand_frame_com = |w: &World, g: &GripperBodies| {
+            (w.bodies[g.hand].position().inverse() * w.object_com()).coords - g.pad_midpoint()
+        };
+        let com0 = hand_frame_com(&w, &g);
+        let slip = |w: &World, g: &GripperBodies| (hand_frame_com(w, g) - com0).norm();
 
-    // Lift, then hold.
-    let n = steps(cfg.lift_s);
-    for i in 1..=n {
-        let next = lifted(&start, cfg.lift_m, i as f32 / n as f32);
-        advance(&mut w, &mut g, next, cfg.gravity);
-    }
-    let top = lifted(&start, cfg.lift_m, 1.0);
-    for _ in 0..steps(cfg.hold_s) {
-        advance(&mut w, &mut g, top, cfg.gravity);
-    }
-    if !held(&w, &g) {
-        return Ok(fail(&w, Outcome::Dropped, 1, slip(&w, &g)));
-    }
-    for (k, stage) in cfg.shake.iter().enumerate() {
-        let n = steps(stage.duration_s());
+        // Lift, then hold.
+        w.phase = "lift".into();
+        let n = steps(cfg.lift_s);
         for i in 1..=n {
-            let t = i as f32 * stage.duration_s() / n as f32;
-            advance(&mut w, &mut g, shaken(&top, stage, t), cfg.gravity);
+            let next = lifted(&start, cfg.lift_m, i as f32 / n as f32);
+            advance(&mut w, &mut g, next, cfg.gravity);
+        }
+        let top = lifted(&start, cfg.lift_m, 1.0);
+        w.phase = "hold".into();
+        for _ in 0..steps(cfg.hold_s) {
+            advance(&mut w, &mut g, top, cfg.gravity);
         }
         if !held(&w, &g) {
-            return Ok(fail(&w, Outcome::Dropped, 2 + k, slip(&w, &g)));
+            return fail(&w, Outcome::Dropped, 1, slip(&w, &g));
         }
+        for (k, stage) in cfg.shake.iter().enumerate() {
+            w.phase = stage.label();
+            let n = steps(stage.duration_s());
+            for i in 1..=n {
+                let t = i as f32 * stage.duration_s() / n as f32;
+                advance(&mut w, &mut g, shaken(&top, stage, t), cfg.gravity);
+            }
+            if !held(&w, &g) {
+                return fail(&w, Outcome::Dropped, 2 + k, slip(&w, &g));
+            }
+        }
+        let slip_m = slip(&w, &g);
+        TrialResult {
+            outcome: Outcome::Held,
+            stages_held: labels.len(),
+            failed_stage: None,
+            margin: labels.len() as f32 + 0.5 / (1.0 + 1000.0 * slip_m),
+            slip_m,
+            closed_width_m,
+            sim_time_s: w.time,
+        }
+    };
+    let result = protocol();
+    if let (Some(out), Some(steps)) = (trace, w.trace.take()) {
+        *out = steps;
     }
-    let slip_m = slip(&w, &g);
-    Ok(TrialResult {
-        outcome: Outcome::Held,
-        stages_held: labels.len(),
-        failed_stage: None,
-        margin: labels.len() as f32 + 0.5 / (1.0 + 1000.0 * slip_m),
-        slip_m,
-        closed_width_m,
-        sim_time_s: w.time,
-    })
+    Ok(result)
 }
