@@ -203,3 +203,57 @@ pub fn histograms(path: &Path, title: &str, series: &[(&str, Vec<f32>)]) -> Resu
         )],
     )
 }
+
+/// A grid of coloured cells: one row per `(label, colours)`, columns are ranks 1..=`columns`
+/// (missing cells stay white). The caller's title says what the colours mean.
+pub fn outcome_grid(
+    path: &Path,
+    title: &str,
+    rows: &[(String, Vec<RGBColor>)],
+    columns: usize,
+) -> Result<()> {
+    font();
+    let height = 110 + 34 * rows.len() as u32;
+    let root = BitMapBackend::new(path, (1000, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 17))
+        .margin(12)
+        .x_label_area_size(30)
+        .y_label_area_size(230)
+        .build_cartesian_2d(0.5f64..columns as f64 + 0.5, 0f64..rows.len() as f64)
+        .map_err(err)?;
+    let names: Vec<&str> = rows.iter().map(|r| r.0.as_str()).collect();
+    let n = rows.len();
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_labels(columns)
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .x_desc("rank")
+        .y_labels(2 * n + 1)
+        .y_label_formatter(&|y| {
+            // Label each row at its middle.
+            let k = (y - 0.5).round();
+            if (y - 0.5 - k).abs() > 1e-6 || k < 0.0 {
+                return String::new();
+            }
+            names
+                .get(n.saturating_sub(k as usize + 1))
+                .map_or(String::new(), |s| s.to_string())
+        })
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(err)?;
+    for (i, (_, cells)) in rows.iter().enumerate() {
+        let y = (n - 1 - i) as f64;
+        chart
+            .draw_series(cells.iter().take(columns).enumerate().map(|(k, c)| {
+                let x = k as f64 + 1.0;
+                Rectangle::new([(x - 0.45, y + 0.1), (x + 0.45, y + 0.9)], c.filled())
+            }))
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}

@@ -14,6 +14,7 @@ use rcvgrasp_core::detect::gripper::Gripper;
 use rcvgrasp_core::geometry::P3;
 use rcvgrasp_core::mesh::TriMesh;
 use rcvgrasp_core::object_eval::protocol_notes::protocol_notes;
+use rcvgrasp_core::object_eval::simulate_results;
 use rcvgrasp_core::object_eval::summary::{ObjectReport, REPORT_SCHEMA};
 use rcvgrasp_core::object_eval::{
     acronym_patches, agreement, evaluate_method, means, mu_key, AcronymAgreement, EvalReport,
@@ -21,6 +22,7 @@ use rcvgrasp_core::object_eval::{
 };
 use rcvgrasp_core::scorer::{AnalyticScorer, PairScorer};
 use rcvgrasp_core::sensing::{mesh_cloud, rendered_cloud, CloudKind, SensorSetup};
+use rcvgrasp_core::simulation::{Actuation, Outcome, SimConfig, SimObject};
 use rcvgrasp_core::{GraspConstraints, PatchSpec};
 use rcvgrasp_model::{LearnedScorer, ShippedModel};
 use std::path::{Path, PathBuf};
@@ -70,6 +72,11 @@ pub struct Args {
     /// surfaces across its closing line) or all-samples (pairs among the sampled contacts, the thesis).
     #[arg(long, value_enum, default_value = "both")]
     pub pairing: PairingArg,
+    /// Also simulate every returned grasp (close, lift, shake on the true mesh, as `rcvgrasp
+    /// simulate`): simulated success@1/@5/@10 beside force closure and a figure per object of
+    /// which of the top 10 held. Needs the gripper's force limit and closing speed.
+    #[arg(long, conflicts_with = "single_view")]
+    pub sim: bool,
     /// Instead: single views (one camera at 0°, 30°, 60° elevation × 4 azimuths, object on a
     /// table), the model with completion and the antipodal sampler observed-only and completed;
     /// writes single_view.md and single_view.json.
@@ -150,6 +157,7 @@ fn evaluate_object(
     sensor: &SensorSetup,
     mesh_points: usize,
     seed: u64,
+    sim: Option<&Simulation>,
     out: &Path,
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<ObjectReport> {
@@ -232,9 +240,113 @@ fn evaluate_object(
             }
         }
     }
+    if let Some(sim) = sim {
+        let t = Instant::now();
+        match simulate_object(&mesh, &truth, gripper, sim, &mut report) {
+            Ok(trials) => {
+                let s = t.elapsed().as_secs_f64();
+                sim.trials
+                    .fetch_add(trials, std::sync::atomic::Ordering::Relaxed);
+                sim.millis
+                    .fetch_add((1e3 * s) as u64, std::sync::atomic::Ordering::Relaxed);
+                bar.println(format!("{name}: {trials} trials simulated in {s:.1} s"));
+                plot_simulated(&report, out)?;
+            }
+            Err(e) => report.errors.push(format!("simulation: {e:#}")),
+        }
+    }
     let names: Vec<String> = methods.iter().map(|m| m.name()).collect();
     plot_object(&report, &names, out)?;
     Ok(report)
+}
+
+/// What `--sim` needs: the trial's settings, the gripper's actuation, and what it cost.
+struct Simulation {
+    cfg: SimConfig,
+    act: Actuation,
+    trials: std::sync::atomic::AtomicUsize,
+    millis: std::sync::atomic::AtomicU64,
+}
+
+/// Every returned grasp of every method and cloud on this object, as one parallel batch.
+fn simulate_object(
+    mesh: &TriMesh,
+    truth: &MeshTruth,
+    gripper: &Gripper,
+    sim: &Simulation,
+    report: &mut ObjectReport,
+) -> anyhow::Result<usize> {
+    let object = SimObject::with_shape(mesh, sim.cfg.density_kg_m3, sim.cfg.object_shape)?;
+    Ok(simulate_results(
+        &mut report.results,
+        &object,
+        &truth.index,
+        gripper,
+        sim.act,
+        &sim.cfg,
+    )?)
+}
+
+/// `{object}_simulated.png`: which of each method's top 10 held, per cloud.
+fn plot_simulated(o: &ObjectReport, out: &Path) -> anyhow::Result<()> {
+    let colour = |oc: &Outcome| match oc {
+        Outcome::Held => plotters::style::RGBColor(44, 160, 44),
+        Outcome::Dropped => plotters::style::RGBColor(255, 127, 14),
+        Outcome::Missed => plotters::style::RGBColor(214, 39, 40),
+        Outcome::Collision => plotters::style::RGBColor(150, 150, 150),
+    };
+    let rows: Vec<(String, Vec<plotters::style::RGBColor>)> = o
+        .results
+        .iter()
+        .filter_map(|r| {
+            let s = r.simulated.as_ref()?;
+            Some((
+                format!("{} ({})", r.method, r.cloud.name()),
+                s.outcomes.iter().map(colour).collect(),
+            ))
+        })
+        .collect();
+    if rows.is_empty() {
+        return Ok(());
+    }
+    crate::plots::outcome_grid(
+        &out.join(format!("{}_simulated.png", o.object)),
+        &format!(
+            "{}: top 10 in simulation (green held, orange dropped, red missed, grey collision, white not returned)",
+            o.object
+        ),
+        &rows,
+        10,
+    )
+}
+
+/// The simulated trial in words, from its configuration.
+fn simulation_note(sim: &Simulation, gripper: &Gripper) -> String {
+    let c = &sim.cfg;
+    format!(
+        "Simulated success (--sim): every returned grasp tried in rapier3d on the true mesh \
+         ({:?} contact shape, {} kg/m³): `{}` gripper ({} N per finger, {} m/s per finger), \
+         μ = {}, jaws open at the grasp, close without gravity until both fingers stall, lift \
+         {} m in {} s, hold {} s, then {} shake stages ({}); held = touching both pads after the \
+         last. Physics step {:.2} ms with {} solver substeps.",
+        c.object_shape,
+        c.density_kg_m3,
+        gripper.name,
+        sim.act.force_limit_n,
+        sim.act.closing_speed_m_s,
+        c.friction,
+        c.lift_m,
+        c.lift_s,
+        c.hold_s,
+        c.shake.len(),
+        c.shake
+            .iter()
+            .map(|s| s.label())
+            .collect::<Vec<_>>()
+            .join(", "),
+        1e3 * c.dt_s,
+        c.solver_iterations
+    )
 }
 
 /// Per-object precision bars (μ = 0.5) and pair-score histograms.
@@ -416,6 +528,22 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         mesh_points = mesh_points.min(30_000);
     }
     let sensor = SensorSetup::default();
+    // A gripper without force limits is refused before the long per-object loop.
+    let simulation = if a.sim {
+        let cfg = SimConfig {
+            friction: HEADLINE_MU,
+            ..SimConfig::default()
+        };
+        cfg.validate()?;
+        Some(Simulation {
+            act: Actuation::from_gripper(&gripper, Path::new(&a.gripper))?,
+            cfg,
+            trials: Default::default(),
+            millis: Default::default(),
+        })
+    } else {
+        None
+    };
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     if a.single_view {
         return super::eval_single_view::run(
@@ -455,6 +583,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             &sensor,
             mesh_points,
             a.seed,
+            simulation.as_ref(),
             &a.out,
             &bar,
         ) {
@@ -500,6 +629,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         protocol: {
             let mut notes = protocol_notes(&cfg, mesh_points, &sensor, &gripper);
             notes.insert(0, format!("Model weights: {}.", a.model.describe()));
+            if let Some(sim) = &simulation {
+                notes.push(simulation_note(sim, &gripper));
+            }
             notes
         },
         means: means(&objects),
@@ -530,6 +662,28 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             m.fraction_graspable
                 .map_or("–".into(), |f| format!("{:.2} %", 100.0 * f)),
             m.after_nms.map_or("–".into(), |v| format!("{v:.1}"))
+        );
+    }
+    for m in report
+        .means
+        .iter()
+        .filter(|m| m.simulated_success_at_10.is_some())
+    {
+        let f = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.2}"));
+        println!(
+            "{:<9} {:<10} simulated S@1 {}  S@5 {}  S@10 {}",
+            m.cloud.name(),
+            m.method,
+            f(m.simulated_success_at_1),
+            f(m.simulated_success_at_5),
+            f(m.simulated_success_at_10)
+        );
+    }
+    if let Some(sim) = &simulation {
+        eprintln!(
+            "{} grasps simulated in {:.0} s",
+            sim.trials.load(std::sync::atomic::Ordering::Relaxed),
+            sim.millis.load(std::sync::atomic::Ordering::Relaxed) as f64 / 1e3
         );
     }
     for r in &report.acronym {

@@ -111,6 +111,8 @@ pub fn report_markdown(rep: &EvalReport) -> String {
     }
     let _ = writeln!(s, "\n`valid / returned`: grasps valid at μ = 0.5 over grasps returned, summed over objects (precision without the charge for missing grasps).");
 
+    simulated_section(&mut s, rep);
+
     let _ = writeln!(s, "\n## Friction sweep: P@10 (and P@1) per μ\n");
     let head: Vec<String> = FRICTION_SWEEP.iter().map(|mu| format!("μ={mu}")).collect();
     let _ = writeln!(s, "| object | cloud | method | {} |", head.join(" | "));
@@ -240,4 +242,89 @@ pub fn report_markdown(rep: &EvalReport) -> String {
         );
     }
     s
+}
+
+/// Simulated success beside force closure (only when the run simulated, `--sim`).
+fn simulated_section(s: &mut String, rep: &EvalReport) {
+    if !rep
+        .means
+        .iter()
+        .any(|m| m.simulated_success_at_10.is_some())
+    {
+        return;
+    }
+    let f = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.2}"));
+    let key = mu_key(HEADLINE_MU);
+    let _ = writeln!(
+        s,
+        "\n## Simulated success beside force closure (μ = {HEADLINE_MU})\n"
+    );
+    let _ = writeln!(
+        s,
+        "Each returned grasp closed, lifted and shaken on the true mesh (`rcvgrasp simulate`'s \
+         trial, protocol in the notes above); S@k = held after the shake among the top k, missing \
+         grasps counted as failures like P@k. Means over objects:\n"
+    );
+    let _ = writeln!(
+        s,
+        "| cloud | method | objects | S@1 | S@5 | S@10 | P@1 | P@5 | P@10 |"
+    );
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    for m in &rep.means {
+        let g = |map: &std::collections::BTreeMap<String, f64>| f(map.get(&key).copied());
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            m.cloud.name(),
+            m.method,
+            m.objects,
+            f(m.simulated_success_at_1),
+            f(m.simulated_success_at_5),
+            f(m.simulated_success_at_10),
+            g(&m.precision_at_1),
+            g(&m.precision_at_5),
+            g(&m.precision_at_10),
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nPer object (outcomes of the top 10, best first: H held, D dropped, M missed at \
+         closing, C open gripper in collision):\n"
+    );
+    let _ = writeln!(
+        s,
+        "| object | cloud | method | S@1 | S@5 | S@10 | P@10 | top 10 |"
+    );
+    let _ = writeln!(s, "|---|---|---|---:|---:|---:|---:|---|");
+    for o in &rep.objects {
+        for r in &o.results {
+            let Some(sim) = &r.simulated else { continue };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {:.1} | {:.1} | {:.1} | {} | {} |",
+                o.object,
+                r.cloud.name(),
+                r.method,
+                sim.success_at_1,
+                sim.success_at_5,
+                sim.success_at_10,
+                p(r, 10, HEADLINE_MU),
+                outcome_letters(&sim.outcomes)
+            );
+        }
+    }
+}
+
+/// `HDDM…`: one letter per simulated outcome.
+pub fn outcome_letters(outcomes: &[crate::simulation::Outcome]) -> String {
+    use crate::simulation::Outcome::*;
+    outcomes
+        .iter()
+        .map(|o| match o {
+            Held => 'H',
+            Dropped => 'D',
+            Missed => 'M',
+            Collision => 'C',
+        })
+        .collect()
 }

@@ -8,6 +8,7 @@ use super::coverage::{GraspableSurface, COVERAGE_RADIUS};
 use super::physical::{check_grasp, PhysicalCheck, FRICTION_SWEEP, HEADLINE_MU};
 use super::precision::precision_at_k;
 use super::recording::RecordingScorer;
+use super::simulated::SimulatedSuccess;
 use super::true_normals::TrueNormals;
 use crate::cloud::PointCloud;
 use crate::constraints::GraspConstraints;
@@ -147,6 +148,9 @@ pub struct MethodResult {
     pub coverage_valid: Option<f64>,
     /// Wall time of the detection itself (s), checks excluded.
     pub seconds: f64,
+    /// The returned grasps closed, lifted and shaken on the true mesh (`eval-objects --sim`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simulated: Option<SimulatedSuccess>,
     /// Every pair score the scorer produced (for histograms).
     #[serde(skip)]
     pub pair_scores: Vec<f32>,
@@ -210,6 +214,7 @@ pub fn evaluate_method(
         coverage: None,
         coverage_valid: None,
         seconds: 0.0,
+        simulated: None,
         pair_scores: Vec::new(),
         detected: Vec::new(),
     };

@@ -100,6 +100,13 @@ pub struct MeanRow {
     pub precision_at_5: BTreeMap<String, f64>,
     pub precision_at_10: BTreeMap<String, f64>,
     pub coverage: Option<f64>,
+    /// Mean simulated success@1/@5/@10 over the objects simulated (`--sim`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simulated_success_at_1: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simulated_success_at_5: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simulated_success_at_10: Option<f64>,
 }
 
 fn mean(v: impl IntoIterator<Item = f64>) -> Option<f64> {
@@ -130,6 +137,12 @@ pub fn means(objects: &[ObjectReport]) -> Vec<MeanRow> {
                     })
                     .collect()
             };
+            let sim = |k| {
+                mean(
+                    rs.iter()
+                        .filter_map(|r| r.simulated.as_ref().and_then(|s| s.success_at(k))),
+                )
+            };
             MeanRow {
                 cloud,
                 objects: rs.len(),
@@ -142,6 +155,9 @@ pub fn means(objects: &[ObjectReport]) -> Vec<MeanRow> {
                 precision_at_5: p(|r| &r.precision_at_5),
                 precision_at_10: p(|r| &r.precision_at_10),
                 coverage: mean(rs.iter().filter_map(|r| r.coverage)),
+                simulated_success_at_1: sim(1),
+                simulated_success_at_5: sim(5),
+                simulated_success_at_10: sim(10),
                 method,
             }
         })

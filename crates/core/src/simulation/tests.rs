@@ -92,6 +92,24 @@ fn sphere_grasped_off_its_equator_pops_out() {
 }
 
 #[test]
+fn grasps_as_wide_as_the_opening_open_the_jaws_fully() {
+    // detect returns widths up to the maximum opening; the jaws then open fully, with less
+    // than the usual 3 mm clearance.
+    let mut g = box_grasp(0.0);
+    g.width = 0.08;
+    let r = trial(&long_box(), g, &SimConfig::default());
+    assert_eq!(r.outcome, Outcome::Held, "{r:?}");
+    g.width = 0.081;
+    let gr = Gripper::load("franka").unwrap();
+    let act = Actuation::from_gripper(&gr, Path::new("franka")).unwrap();
+    let mesh = long_box();
+    let object = SimObject::new(&mesh, 400.0).unwrap();
+    let index = MeshIndex::new(&mesh).unwrap();
+    let cfg = SimConfig::default();
+    assert!(run_trial(&object, &index, &gr, act, &g, &cfg).is_err());
+}
+
+#[test]
 fn fingers_starting_inside_the_object_are_a_collision() {
     let mut g = box_grasp(0.0);
     g.width = 0.02;

@@ -17,7 +17,8 @@ use rapier3d::prelude::*;
 use serde::Serialize;
 
 /// A grasp to try, in the mesh frame: `rotation` row-major with columns approach, closing axis,
-/// binormal (detect's convention); the pads start at ±(`width`/2 + 3 mm) on the closing axis.
+/// binormal (detect's convention); the pads start at ±(`width`/2 + 3 mm) on the closing axis, at
+/// most at the gripper's full opening.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SimGrasp {
     pub position: P3,
@@ -223,14 +224,20 @@ pub fn run_trial_traced(
     if !(grasp.position.iter().all(|v| v.is_finite())
         && grasp.width.is_finite()
         && grasp.width >= 0.0
-        && grasp.width / 2.0 + CLEARANCE <= gripper.max_opening_m / 2.0 + 1e-4)
+        && grasp.width <= gripper.max_opening_m + 1e-4)
     {
         return Err(CoreError::Input(format!(
             "grasp width {} m (or position) is outside the gripper's opening",
             grasp.width
         )));
     }
-    if collides_with_mesh(index, grasp.position, grasp.rotation, grasp.width, gripper)? {
+    // The jaws open 3 mm beyond the grasp's width on each side, but no wider than the gripper
+    // opens: `detect` returns widths up to the maximum opening itself.
+    let open_width = grasp
+        .width
+        .min(gripper.max_opening_m - 2.0 * CLEARANCE)
+        .max(0.0);
+    if collides_with_mesh(index, grasp.position, grasp.rotation, open_width, gripper)? {
         return Ok(TrialResult::not_simulated(
             Outcome::Collision,
             "open gripper overlaps the object",
@@ -265,7 +272,7 @@ pub fn run_trial_traced(
         gripper,
         act,
         start,
-        grasp.width,
+        open_width,
         cfg.friction,
         finger_mass,
     );
