@@ -632,6 +632,31 @@ mod simulate {
     }
 
     #[test]
+    fn eval_objects_sim_gripper_without_force_limit() {
+        // Refused before the per-object loop, naming the file; no report folder is made.
+        let f = Sim::new();
+        let g = write(
+            &f.d,
+            "noforce.toml",
+            b"name = \"noforce\"\nmin_opening_m = 0.0\nmax_opening_m = 0.08\nfinger_width_m = 0.018\nfinger_thickness_m = 0.012\nfinger_depth_m = 0.046\npalm_depth_m = 0.06\npalm_width_m = 0.2\n",
+        );
+        let report = f.d.join("report");
+        let a = s(&[
+            "eval-objects",
+            "--meshes",
+            &p(&f.d),
+            "--out",
+            &p(&report),
+            "--gripper",
+            &p(&g),
+            "--sim",
+        ]);
+        refused(&a, "noforce.toml");
+        refused(&a, "finger_force_limit_n");
+        assert!(!report.exists());
+    }
+
+    #[test]
     fn simulate_good_input_writes_outcomes() {
         let f = Sim::new();
         let out = std::process::Command::new(BIN)

@@ -155,11 +155,10 @@ pub fn insert_gripper(
             .local_anchor1(Point::from(c))
             .local_anchor2(Point::origin())
             .limits(limits)
-            .contacts_enabled(false);
-        let joint = joint
             .motor_model(MotorModel::ForceBased)
             .motor_velocity(velocity, damping)
-            .motor_max_force(act.force_limit_n);
+            .motor_max_force(act.force_limit_n)
+            .contacts_enabled(false);
         joints.insert(hand, body, joint, true);
         fingers[k] = body;
         finger_y[k] = c.y;

@@ -30,6 +30,14 @@ pub enum ObjectShape {
     ConvexParts { resolution: u32 },
 }
 
+impl Default for ObjectShape {
+    fn default() -> Self {
+        Self::ConvexParts {
+            resolution: VHACDParameters::default().resolution,
+        }
+    }
+}
+
 /// A mesh ready to simulate: validated, with its contact shape and mass properties.
 #[derive(Clone)]
 pub struct SimObject {
@@ -191,13 +199,5 @@ mod tests {
         let flat = box_mesh([0.0; 3], [0.02, 0.02, 0.0]);
         assert!(SimObject::new(&flat, 500.0).is_err());
         assert!(SimObject::new(&box_mesh([0.0; 3], [0.02; 3]), f32::NAN).is_err());
-    }
-}
-
-impl Default for ObjectShape {
-    fn default() -> Self {
-        Self::ConvexParts {
-            resolution: VHACDParameters::default().resolution,
-        }
     }
 }
