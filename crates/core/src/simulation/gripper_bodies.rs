@@ -7,7 +7,7 @@
 //! speed whose force is capped at the preset's limit, so a stalled finger squeezes with exactly
 //! that force. A mimic coupling (finger 1 slaved to finger 0's mirror image by a stiff velocity
 //! servo) was tried and measured worse: the servo's one-step lag made the follower chatter
-//! (±0.1–0.3 m/s) and shook the squeezed mustard bottle out before the lift.
+//! (±0.1–0.3 m/s) and shook the squeezed mustard bottle out during the closing or the lift.
 //!
 //! The hand is a velocity-based kinematic body given, each step, the velocity that takes it to
 //! the next pose: with a position-based one the joints saw the hand jump at the end of the step
