@@ -5,6 +5,11 @@
 //! After each `detect` benchmark the per-stage medians of 10 more runs are printed (the stages of
 //! `--timings`); the stage medians add up to about the median total.
 use criterion::{criterion_group, criterion_main, Criterion};
+
+// The allocator of the `rcvgrasp` binary: the pipeline's short-lived buffers cost page faults
+// with the system allocator (~10 % of the time).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use rcvgrasp_core::cloud::io::{load_cloud, load_mesh, LoadOptions, Units};
 use rcvgrasp_core::cloud::PointCloud;
 use rcvgrasp_core::detect::gripper::Gripper;
