@@ -229,8 +229,10 @@ pub fn crop_box(cloud: &PointCloud, min: P3, max: P3) -> PointCloud {
     subset(cloud, &keep)
 }
 
-/// Points a RANSAC hypothesis is scored on.
+/// Points a RANSAC hypothesis is first scored on.
 const RANSAC_PROBE: usize = 4096;
+/// Hypotheses then counted on every point.
+const RANSAC_FINALISTS: usize = 16;
 
 fn count_inliers(points: &[P3], idx: &[usize], plane: [f32; 4], distance: f32) -> usize {
     idx.iter()
@@ -259,18 +261,20 @@ pub fn remove_plane_ransac(
         return (subset(cloud, &finite), None);
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut best: Option<([f32; 4], usize)> = None;
     let n = finite.len();
-    // Hypotheses are ranked by their inliers among a fixed random subset (the dominant plane wins
-    // it by a wide margin; counting all points for each of hundreds of hypotheses cost 10–20× more);
-    // the winner is then refined and applied on every point.
+    // Hypotheses are ranked by their inliers among a fixed random subset (counting all points for
+    // each of hundreds of hypotheses cost 10–20× more); the best few of them are then counted on
+    // every point, so the winner is the full-count winner unless it ranked below the finalists on
+    // the subset. The subset has its own random stream: the hypotheses are those of a full count.
     let probe: Vec<usize> = if n <= RANSAC_PROBE {
         finite.clone()
     } else {
+        let mut probe_rng = ChaCha8Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
         (0..RANSAC_PROBE)
-            .map(|_| finite[rng.gen_range(0..n)])
+            .map(|_| finite[probe_rng.gen_range(0..n)])
             .collect()
     };
+    let mut hypotheses: Vec<([f32; 4], usize)> = Vec::new();
     for _ in 0..iterations {
         let a = finite[rng.gen_range(0..n)];
         let b = finite[rng.gen_range(0..n)];
@@ -282,7 +286,17 @@ pub fn remove_plane_ransac(
         }
         let u = scale(nrm, 1.0 / len);
         let plane = [u[0], u[1], u[2], -dot(u, pts[a])];
-        let cnt = count_inliers(pts, &probe, plane, distance);
+        hypotheses.push((plane, count_inliers(pts, &probe, plane, distance)));
+    }
+    // Finalists: the best on the subset (a stable sort keeps the drawing order among equals).
+    let mut order: Vec<usize> = (0..hypotheses.len()).collect();
+    order.sort_by(|&i, &j| hypotheses[j].1.cmp(&hypotheses[i].1));
+    order.truncate(RANSAC_FINALISTS);
+    order.sort_unstable();
+    let mut best: Option<([f32; 4], usize)> = None;
+    for i in order {
+        let plane = hypotheses[i].0;
+        let cnt = count_inliers(pts, &finite, plane, distance);
         if best.is_none_or(|(_, b)| cnt > b) {
             best = Some((plane, cnt));
         }
