@@ -79,11 +79,6 @@ impl UniformGrid {
         grid
     }
 
-    /// The cell edge (m).
-    pub fn edge(&self) -> f32 {
-        self.edge
-    }
-
     /// For every point, the squared distances to its `k` nearest other points, nearest first
     /// (`k` values per point, in point order; points the grid does not index get `NaN`s), and
     /// whether they are exact. The block of one cell serves all its points, so a cell's 27
