@@ -106,27 +106,34 @@ pub fn remove_statistical_outliers(cloud: &PointCloud, k: usize, std_ratio: f32)
         return subset(cloud, &finite);
     }
     let points = &cloud.points;
-    let grid = UniformGrid::fitted(points, volume_spacing(points, &finite));
+    let grid = UniformGrid::fitted(points, volume_spacing(points, finite.len()));
     let (near, exact) = grid.nearest_distances_all(points, k);
     let tree: OnceLock<CloudIndex> = OnceLock::new();
     let mean_d: Vec<f64> = finite
         .par_iter()
         .map(|&i| {
-            let ds: Vec<f32> = if exact[i] {
-                near[i * k..(i + 1) * k].to_vec()
+            let mean = |ds: &mut dyn Iterator<Item = f32>| {
+                let (sum, n) = ds.fold((0.0f64, 0usize), |(s, n), d2| {
+                    (s + (d2 as f64).sqrt(), n + 1)
+                });
+                if n == 0 {
+                    0.0
+                } else {
+                    sum / n as f64
+                }
+            };
+            if exact[i] {
+                mean(&mut near[i * k..(i + 1) * k].iter().copied())
             } else {
                 let tree = tree.get_or_init(|| CloudIndex::new(points));
-                tree.nearest_with_distances(&points[i], k + 1)
-                    .into_iter()
-                    .filter(|(j, _)| *j != i)
-                    .take(k)
-                    .map(|(_, d2)| d2)
-                    .collect()
-            };
-            if ds.is_empty() {
-                0.0
-            } else {
-                ds.iter().map(|&d2| (d2 as f64).sqrt()).sum::<f64>() / ds.len() as f64
+                let nb = tree.nearest_with_distances(&points[i], k + 1);
+                mean(
+                    &mut nb
+                        .into_iter()
+                        .filter(|(j, _)| *j != i)
+                        .take(k)
+                        .map(|(_, d2)| d2),
+                )
             }
         })
         .collect();
@@ -146,17 +153,13 @@ pub fn remove_statistical_outliers(cloud: &PointCloud, k: usize, std_ratio: f32)
 /// The spacing the points would have if they filled their bounding box evenly: a first guess for
 /// a grid edge (a surface scan is denser than that on its surface, which [`UniformGrid::fitted`]
 /// corrects).
-fn volume_spacing(points: &[P3], which: &[usize]) -> f32 {
-    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-    for &i in which {
-        for k in 0..3 {
-            lo[k] = lo[k].min(points[i][k]);
-            hi[k] = hi[k].max(points[i][k]);
-        }
-    }
+fn volume_spacing(points: &[P3], count: usize) -> f32 {
+    let Some((lo, hi)) = crate::geometry::bounds(points) else {
+        return 1e-5;
+    };
     let extent = sub(hi, lo).map(|v| v.max(1e-4));
     let volume = extent[0] * extent[1] * extent[2];
-    (volume / which.len() as f32).cbrt().max(1e-5)
+    (volume / count.max(1) as f32).cbrt().max(1e-5)
 }
 
 /// Estimates unit normals by PCA over each point's `k` nearest neighbours (itself included;
@@ -301,7 +304,7 @@ pub fn remove_plane_ransac(
             best = Some((plane, cnt));
         }
     }
-    let Some((mut plane, _)) = best else {
+    let Some((mut plane, cnt)) = best else {
         return (subset(cloud, &finite), None);
     };
     let on = |plane: [f32; 4], p: P3| {
@@ -318,8 +321,7 @@ pub fn remove_plane_ransac(
         let u = axes[2];
         let refined = [u[0], u[1], u[2], -dot(u, c)];
         if refined.iter().all(|v| v.is_finite())
-            && count_inliers(pts, &finite, refined, distance)
-                >= count_inliers(pts, &finite, plane, distance)
+            && count_inliers(pts, &finite, refined, distance) >= cnt
         {
             plane = refined;
         }

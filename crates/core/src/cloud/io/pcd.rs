@@ -25,22 +25,19 @@ fn pcd_field_value(f: &pcd_rs::Field) -> Option<f64> {
 /// The first value of a little-endian field of `kind` at the start of `bytes`.
 fn le_value(bytes: &[u8], kind: pcd_rs::ValueKind) -> f64 {
     use pcd_rs::ValueKind as K;
-    let b = |n: usize| -> [u8; 8] {
-        let mut out = [0u8; 8];
-        out[..n].copy_from_slice(&bytes[..n]);
-        out
-    };
+    let b4 = || -> [u8; 4] { bytes[..4].try_into().expect("4 bytes") };
+    let b8 = || -> [u8; 8] { bytes[..8].try_into().expect("8 bytes") };
     match kind {
         K::U8 => bytes[0] as f64,
         K::I8 => bytes[0] as i8 as f64,
         K::U16 => u16::from_le_bytes([bytes[0], bytes[1]]) as f64,
         K::I16 => i16::from_le_bytes([bytes[0], bytes[1]]) as f64,
-        K::U32 => u32::from_le_bytes(b(4)[..4].try_into().expect("4 bytes")) as f64,
-        K::I32 => i32::from_le_bytes(b(4)[..4].try_into().expect("4 bytes")) as f64,
-        K::F32 => f32::from_le_bytes(b(4)[..4].try_into().expect("4 bytes")) as f64,
-        K::U64 => u64::from_le_bytes(b(8)) as f64,
-        K::I64 => i64::from_le_bytes(b(8)) as f64,
-        K::F64 => f64::from_le_bytes(b(8)),
+        K::U32 => u32::from_le_bytes(b4()) as f64,
+        K::I32 => i32::from_le_bytes(b4()) as f64,
+        K::F32 => f32::from_le_bytes(b4()) as f64,
+        K::U64 => u64::from_le_bytes(b8()) as f64,
+        K::I64 => i64::from_le_bytes(b8()) as f64,
+        K::F64 => f64::from_le_bytes(b8()),
     }
 }
 

@@ -93,7 +93,6 @@ impl<'a> TangentGrid<'a> {
         by_bucket.sort_unstable();
         let (mut block, mut near, mut fallback) = (Vec::new(), Vec::new(), Vec::new());
         let edge2 = self.edge * self.edge;
-        let by = |a: &(u32, f32), b: &(u32, f32)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
         for group in by_bucket.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)) {
             let c = [group[0].1, group[0].0];
             block.clear();
@@ -111,10 +110,10 @@ impl<'a> TangentGrid<'a> {
                 }));
                 if near.len() >= K {
                     if near.len() > K {
-                        near.select_nth_unstable_by(K - 1, by);
+                        near.select_nth_unstable_by(K - 1, nearer);
                         near.truncate(K);
                     }
-                    near.sort_unstable_by(by);
+                    near.sort_unstable_by(nearer);
                     out[n].copy_from_slice(&near);
                 } else {
                     self.nearest(q, K, &mut fallback);
@@ -158,7 +157,7 @@ impl<'a> TangentGrid<'a> {
                         .into_iter()
                         .map(|n| (n.item, n.distance)),
                 );
-                out.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+                out.sort_unstable_by(nearer);
                 return;
             }
             r += 1;
@@ -182,14 +181,18 @@ impl<'a> TangentGrid<'a> {
     }
 }
 
+/// The answers' order: by squared distance, then by index.
+fn nearer(a: &(u32, f32), b: &(u32, f32)) -> std::cmp::Ordering {
+    a.1.total_cmp(&b.1).then(a.0.cmp(&b.0))
+}
+
 /// Keeps `best` the (at most) `k` nearest seen so far, sorted by distance then index: the few
 /// candidates nearer than the current `k`-th are inserted, the rest cost one comparison.
 fn insert_nearest(best: &mut Vec<(u32, f32)>, k: usize, n: (u32, f32)) {
-    let before = |a: &(u32, f32), b: &(u32, f32)| a.1 < b.1 || (a.1 == b.1 && a.0 < b.0);
-    if best.len() == k && !before(&n, &best[k - 1]) {
+    if best.len() == k && nearer(&n, &best[k - 1]).is_ge() {
         return;
     }
-    let at = best.partition_point(|b| before(b, &n));
+    let at = best.partition_point(|b| nearer(b, &n).is_lt());
     best.insert(at, n);
     best.truncate(k);
 }
