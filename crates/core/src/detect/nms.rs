@@ -1,5 +1,8 @@
 //! Non-maximum suppression of candidate pairs, exactly as METHOD.md §5.
+use super::extract::ExtractMode;
+use crate::cloud::index::CloudIndex;
 use crate::geometry::{norm, sub, P3};
+use crate::patch::PatchSpec;
 
 /// A scored ordered pair of contact indices.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,6 +35,29 @@ pub fn suppress(cands: &[Candidate], centres: &[P3], radii: &[f32], beta: f32) -
         }
     }
     kept
+}
+
+/// The NMS radius of each patch cut at `points[idx[k]]` (METHOD §5: "the patch radius"). The
+/// thesis' patch ([`ExtractMode::Nearest`]) is the `k` nearest points, so its radius is the
+/// distance to the last of them. An [`ExtractMode::Extent`] patch is a fixed square whatever the
+/// density: its radius is that of the disc of equal area, side/√π. The k-NN distance would follow
+/// the density instead: on a sparse rendered cloud of a thin tool the 1 024th neighbour lies across
+/// the object, and NMS kept one or two grasps of fifty graspable.
+pub fn patch_radii(
+    mode: ExtractMode,
+    spec: &PatchSpec,
+    index: &CloudIndex,
+    points: &[P3],
+    idx: &[usize],
+    k: usize,
+) -> Vec<f32> {
+    match mode {
+        ExtractMode::Extent => vec![spec.side / std::f32::consts::PI.sqrt(); idx.len()],
+        ExtractMode::Nearest => idx
+            .iter()
+            .map(|&i| index.kth_distance(&points[i], k))
+            .collect(),
+    }
 }
 
 #[cfg(test)]
@@ -109,5 +135,27 @@ mod tests {
         let (c, r) = scene();
         let kept = suppress(&[cand(1, 3, 0.5), cand(0, 2, 0.9)], &c, &r, 0.5);
         assert_eq!(kept, vec![cand(0, 2, 0.9)]);
+    }
+
+    #[test]
+    fn extent_patches_have_one_radius_whatever_the_density() {
+        let spec = PatchSpec::default();
+        // A 10 cm square sheet at 1 mm and at 4 mm spacing.
+        let sheet = |step: f32| -> Vec<P3> {
+            let n = (0.1 / step) as usize;
+            (0..n * n)
+                .map(|k| [(k % n) as f32 * step, (k / n) as f32 * step, 0.0])
+                .collect()
+        };
+        for step in [0.001, 0.004] {
+            let pts = sheet(step);
+            let index = CloudIndex::new(&pts);
+            let idx = [pts.len() / 2 + (0.05 / step) as usize];
+            let r = patch_radii(ExtractMode::Extent, &spec, &index, &pts, &idx, 1024);
+            assert!((r[0] - spec.side / std::f32::consts::PI.sqrt()).abs() < 1e-7);
+            // The thesis' radius grows with the spacing: ~18 mm at 1 mm, past 70 mm at 4 mm.
+            let t = patch_radii(ExtractMode::Nearest, &spec, &index, &pts, &idx, 1024);
+            assert!(t[0] > 0.017 && t[0] > 15.0 * step, "{step}: {}", t[0]);
+        }
     }
 }

@@ -1,7 +1,7 @@
 //! `detect`: cloud in, ranked collision-checked grasps out, with per-stage timings.
 use super::extract::{ExtractMode, PatchExtractor};
 use super::gripper::Gripper;
-use super::nms::{suppress, Candidate};
+use super::nms::{patch_radii, suppress, Candidate};
 use super::obstacles::{unobserved_fraction, Obstacles};
 use super::occlusion::{cloud_spacing, Occlusion};
 use super::pairing::{closing_line_partners, Pairing};
@@ -93,7 +93,8 @@ pub struct DetectConfig {
     pub seed: u64,
     pub extract: ExtractMode,
     pub threshold: f32,
-    /// NMS overlap factor β and the neighbour count whose distance is a patch's radius.
+    /// NMS overlap factor β and, for [`ExtractMode::Nearest`] patches, the neighbour count whose
+    /// distance is a patch's radius.
     pub beta: f32,
     pub radius_k: usize,
     pub top_k: usize,
@@ -381,10 +382,7 @@ pub fn detect(
     if single.is_some() {
         pairs.retain(|&(i, j)| origin[i].0 == origin[j].0);
     }
-    let radii: Vec<f32> = idx
-        .iter()
-        .map(|&i| index.kth_distance(&c.points[i], cfg.radius_k))
-        .collect();
+    let radii = patch_radii(cfg.extract, spec, &index, &c.points, &idx, cfg.radius_k);
     clock.lap("pairing");
 
     stats.pairs_scored = pairs.len();
@@ -432,6 +430,11 @@ pub fn detect(
             break;
         }
         stats.poses_tried += 1;
+        // A hypothesised contact gets the spare opening (`place_fingers`).
+        let wide = match &single {
+            Some(_) => [origin[cand.i].1, origin[cand.j].1],
+            None => [false; 2],
+        };
         let (c1, c2) = (centres[cand.i], centres[cand.j]);
         let preferred = preferred_approach(&c, scale(add(c1, c2), 0.5), centroid, had_normals);
         let obstacles = single.as_ref().map(|sv| Obstacles {
@@ -452,6 +455,7 @@ pub fn detect(
             preferred,
             gripper,
             cfg.approach_steps,
+            wide,
             &accept,
         ) {
             if p.width < gripper.min_opening_m || p.width > gripper.max_opening_m {

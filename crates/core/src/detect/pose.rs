@@ -78,7 +78,14 @@ fn inside(p: P3, b: &(P3, P3)) -> bool {
 /// farther out are beyond the fingers' outer faces and do not matter. With the extent fixed, the
 /// boxes at the new centre and width hold no slab point by construction; what remains is checked
 /// as before: the palm, and points outside the slab.
-pub fn place_fingers(local: &[P3], g: &Gripper, span: f32) -> Option<(f32, f32)> {
+///
+/// `wide[0]` / `wide[1]`: the contact at `−span/2` / `+span/2` is hypothesised, not measured
+/// (the hidden side of a single view). Where the true surface lies there is not known — a mirror
+/// image can sit inside the real object — so that finger starts as far out as the gripper opens
+/// (the whole spare opening goes to the hypothesised side); it closes onto whatever is there. When
+/// the wide finger would hold points, the jaws are placed on the hypothesis as for a measured
+/// contact.
+pub fn place_fingers(local: &[P3], g: &Gripper, span: f32, wide: [bool; 2]) -> Option<(f32, f32)> {
     let tip = TIP_BEYOND_CONTACTS;
     let back = tip - g.finger_depth_m;
     let hz = g.finger_width_m / 2.0;
@@ -105,11 +112,25 @@ pub fn place_fingers(local: &[P3], g: &Gripper, span: f32) -> Option<(f32, f32)>
         }
         lo = y;
     }
-    let width = hi - lo;
-    if width > g.max_opening_m {
+    if hi - lo > g.max_opening_m {
         return None;
     }
-    let shift = (lo + hi) / 2.0;
+    let spare = g.max_opening_m - (hi - lo);
+    let opened = match wide {
+        [true, true] => Some((lo - spare / 2.0, hi + spare / 2.0)),
+        [true, false] => Some((lo - spare, hi)),
+        [false, true] => Some((lo, hi + spare)),
+        [false, false] => None,
+    };
+    opened
+        .and_then(|(lo, hi)| jaws_clear(local, g, lo, hi))
+        .or_else(|| jaws_clear(local, g, lo, hi))
+}
+
+/// `(shift, width)` of jaws whose finger faces sit [`CLEARANCE`] outside `[lo, hi]` on the closing
+/// axis, when the gripper's boxes there hold at most [`MAX_POINTS_IN_GRIPPER`] points.
+fn jaws_clear(local: &[P3], g: &Gripper, lo: f32, hi: f32) -> Option<(f32, f32)> {
+    let (shift, width) = ((lo + hi) / 2.0, hi - lo);
     let boxes = gripper_boxes(g, width);
     let hits = local
         .iter()
@@ -134,11 +155,22 @@ pub fn grasp_pose(
     g: &Gripper,
     steps: usize,
 ) -> Option<GraspPose> {
-    grasp_pose_with(points, index, c1, c2, preferred, g, steps, &|_| true)
+    grasp_pose_with(
+        points,
+        index,
+        c1,
+        c2,
+        preferred,
+        g,
+        steps,
+        [false; 2],
+        &|_| true,
+    )
 }
 
 /// [`grasp_pose`], where a pose must also pass `accept` (further obstacles: a support plane, the
-/// way in); a refused approach makes the search try the next one.
+/// way in); a refused approach makes the search try the next one. `wide`: which of `c1`, `c2` is
+/// hypothesised ([`place_fingers`]).
 #[allow(clippy::too_many_arguments)]
 pub fn grasp_pose_with(
     points: &[P3],
@@ -148,6 +180,7 @@ pub fn grasp_pose_with(
     preferred: P3,
     g: &Gripper,
     steps: usize,
+    wide: [bool; 2],
     accept: &dyn Fn(&GraspPose) -> bool,
 ) -> Option<GraspPose> {
     let mid = scale(add(c1, c2), 0.5);
@@ -165,7 +198,9 @@ pub fn grasp_pose_with(
     let e2 = cross(y, e1);
     // The farthest corner of any gripper box from `mid`, with the jaws opened to the maximum and
     // shifted as far as they can go.
-    let side = g.max_opening_m / 2.0 + (CLEARANCE + g.finger_thickness_m).max(g.palm_width_m / 2.0);
+    // shifted as far as they can go: the extent holds both contacts, so no jaw face is more than
+    // the maximum opening from `mid`.
+    let side = g.max_opening_m + (CLEARANCE + g.finger_thickness_m).max(g.palm_width_m / 2.0);
     let back = g.finger_depth_m + g.palm_depth_m - TIP_BEYOND_CONTACTS;
     let reach = norm([back.max(TIP_BEYOND_CONTACTS), side, g.finger_width_m / 2.0]);
     // Each nearby point once in (e1, e2, y): an approach x = e1 cos a + e2 sin a then has
@@ -195,7 +230,7 @@ pub fn grasp_pose_with(
             near.iter()
                 .map(|p| [p[0] * c + p[1] * s, p[2], p[0] * s - p[1] * c]),
         );
-        if let Some((shift, width)) = place_fingers(&local, g, span) {
+        if let Some((shift, width)) = place_fingers(&local, g, span, wide) {
             let centre = add(mid, scale(y, shift));
             let m = Matrix3::from_columns(&axes.map(nalgebra::Vector3::from));
             let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m));
@@ -342,14 +377,14 @@ mod tests {
         let span = 2.0 * r;
         // Jaws at the contacts (the old placement) would hold the bump.
         assert!(!no_point_in_gripper(&pts, mid, &g, span));
-        let (shift, width) = place_fingers(&frame(&pts, mid), &g, span).unwrap();
+        let (shift, width) = place_fingers(&frame(&pts, mid), &g, span, [false; 2]).unwrap();
         let centre = add(mid, scale(TOP_DOWN[1], shift));
         assert!((width - (span + 0.0035)).abs() < 1e-4, "{width}");
         assert!((centre[0] - 0.00175).abs() < 1e-4, "{centre:?}");
         assert!(no_point_in_gripper(&pts, centre, &g, width));
         // Without the bump the opening is the cylinder's diameter.
         let plain = cylinder_points(r);
-        let (s0, w0) = place_fingers(&frame(&plain, mid), &g, span).unwrap();
+        let (s0, w0) = place_fingers(&frame(&plain, mid), &g, span, [false; 2]).unwrap();
         assert!((w0 - span).abs() < 1e-4 && s0.abs() < 1e-4, "{w0} {s0}");
     }
 
@@ -360,7 +395,7 @@ mod tests {
         let mid = [0.0, 0.0, -0.005];
         let span = 2.0 * r;
         let plain = cylinder_points(r);
-        assert!(place_fingers(&frame(&plain, mid), &g, span).is_some());
+        assert!(place_fingers(&frame(&plain, mid), &g, span, [false; 2]).is_some());
         // A wall of points 12 mm beyond the +x contact, inside the finger's volume: clearing it
         // needs 70 + 12 = 82 mm, more than the 80 mm maximum.
         let mut pts = plain.clone();
@@ -369,7 +404,7 @@ mod tests {
                 pts.push([r + 0.012, a as f32 * 0.001, -0.01 + b as f32 * 0.001]);
             }
         }
-        assert!(place_fingers(&frame(&pts, mid), &g, span).is_none());
+        assert!(place_fingers(&frame(&pts, mid), &g, span, [false; 2]).is_none());
         // Beyond the finger's outer face (35 + 3 + 10 mm) the same wall is no obstacle.
         let mut pts = plain.clone();
         for a in -8..=8 {
@@ -377,13 +412,47 @@ mod tests {
                 pts.push([r + 0.0135, a as f32 * 0.001, -0.01 + b as f32 * 0.001]);
             }
         }
-        let (_, w) = place_fingers(&frame(&pts, mid), &g, span).unwrap();
+        let (_, w) = place_fingers(&frame(&pts, mid), &g, span, [false; 2]).unwrap();
         assert!((w - span).abs() < 1e-4);
         // A few points in the palm, above the cylinder: collision.
         let mut pts = plain;
         for a in 0..5 {
             pts.push([0.0, 0.0, 0.03 + a as f32 * 0.001]);
         }
-        assert!(place_fingers(&frame(&pts, mid), &g, span).is_none());
+        assert!(place_fingers(&frame(&pts, mid), &g, span, [false; 2]).is_none());
+    }
+
+    #[test]
+    fn a_hypothesised_contact_gets_the_spare_opening_unless_that_finger_would_collide() {
+        let g = Gripper::load("piper").unwrap();
+        let r = 0.02;
+        let mid = [0.0, 0.0, -0.005];
+        let span = 2.0 * r;
+        let plain = cylinder_points(r);
+        // The +side contact hypothesised: its finger starts at the maximum opening, the measured
+        // side stays where it was.
+        let (shift, width) = place_fingers(&frame(&plain, mid), &g, span, [false, true]).unwrap();
+        assert!((width - g.max_opening_m).abs() < 1e-5, "{width}");
+        assert!((shift - width / 2.0 + span / 2.0).abs() < 1e-5, "{shift}");
+        let (shift, _) = place_fingers(&frame(&plain, mid), &g, span, [true, false]).unwrap();
+        assert!(
+            (shift + g.max_opening_m / 2.0 - span / 2.0).abs() < 1e-5,
+            "{shift}"
+        );
+        let (shift, width) = place_fingers(&frame(&plain, mid), &g, span, [true, true]).unwrap();
+        assert!(shift.abs() < 1e-5 && (width - g.max_opening_m).abs() < 1e-5);
+        // A wall where the wide finger would go (its inner face at −20 + 80 + 3 mm): the jaws fall
+        // back to the hypothesis.
+        let mut pts = plain.clone();
+        for a in -8..=8 {
+            for b in -8..=8 {
+                pts.push([r + 0.045, a as f32 * 0.001, -0.01 + b as f32 * 0.001]);
+            }
+        }
+        let (shift, width) = place_fingers(&frame(&pts, mid), &g, span, [false, true]).unwrap();
+        assert!(
+            (width - span).abs() < 1e-4 && shift.abs() < 1e-4,
+            "{width} {shift}"
+        );
     }
 }

@@ -32,17 +32,20 @@ pub fn antipodal_grasps(
         cloud,
         gripper,
         (samples, mu, top_k, approach_steps, seed),
+        None,
         &|_, _| true,
     )
 }
 
 /// [`antipodal_grasps`] where a pose must also pass `accept(pose, index)` (the single-view
 /// obstacles: support plane, way in), the other arguments being `(samples, mu, top_k,
-/// approach_steps, seed)`.
+/// approach_steps, seed)`. `hypothesised` marks the cloud points that are not measured: a
+/// contact there gets the spare opening, as in `detect` ([`crate::detect::pose::place_fingers`]).
 pub fn antipodal_grasps_with(
     cloud: &PointCloud,
     gripper: &Gripper,
     (samples, mu, top_k, approach_steps, seed): (usize, f32, usize, usize, u64),
+    hypothesised: Option<&[bool]>,
     accept: &dyn Fn(&GraspPose, &CloudIndex) -> bool,
 ) -> Result<AntipodalGrasps> {
     let normals = cloud
@@ -73,8 +76,18 @@ pub fn antipodal_grasps_with(
         let ok = |p: &GraspPose| {
             accept(p, &index) && occlusion.as_ref().is_none_or(|o| o.admits(gripper, p))
         };
-        let Some(p) = grasp_pose_with(pts, &index, c1, c2, preferred, gripper, approach_steps, &ok)
-        else {
+        let wide = hypothesised.map_or([false; 2], |h| [h[i], h[j]]);
+        let Some(p) = grasp_pose_with(
+            pts,
+            &index,
+            c1,
+            c2,
+            preferred,
+            gripper,
+            approach_steps,
+            wide,
+            &ok,
+        ) else {
             continue;
         };
         grasps.push(Grasp::new(score, p, [c1, c2], [normals[i], normals[j]]));

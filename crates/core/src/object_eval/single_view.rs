@@ -135,6 +135,7 @@ pub fn single_view_grasps(
                     cfg.approach_steps,
                     cfg.seed,
                 ),
+                Some(&sv.hypothesised),
                 &accept,
             )?;
             // The sampler's contacts are cloud points: hypothesised where the point is.

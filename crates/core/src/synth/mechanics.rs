@@ -28,7 +28,8 @@
 //! Those patches are made the way the detector makes them: the whole shape is sampled as a cloud
 //! (0.6–1.0 mm spacing, jittered like 1 mm voxels, with the depth noise along the normals) and cut
 //! by the detector's own [`PatchExtractor`] (PCA frame, every node's height from a least-squares
-//! plane through its 8 nearest cloud points, refused below 70 % coverage). Nodes beyond the
+//! plane through its 8 nearest cloud points, refused below 70 % coverage: the limit the shipped
+//! model was trained with, stricter than detection's 50 %). Nodes beyond the
 //! silhouette thus get exactly the extrapolated heights a real handle's patch gets, and a handle too
 //! thin for the extractor (radius ≲ 5.5 mm) is redrawn, since detection never scores it.
 use super::kinds::{multi_kinds, random_rotation, rotate_about, SampleKind};
@@ -37,6 +38,7 @@ use super::{PairTruth, Sample, SynthConfig};
 use crate::cloud::index::CloudIndex;
 use crate::cloud::PointCloud;
 use crate::constraints::{PairGeometry, Violations};
+use crate::detect::extract::TRAINING_MIN_COVERAGE;
 use crate::detect::{ExtractMode, PatchExtractor};
 use crate::geometry::{add, any_perpendicular, cross, mean, norm, normalize, scale, sub, P3};
 use crate::patch::{grid_normals, Patch, PatchPair};
@@ -318,8 +320,11 @@ fn cloud_patch(
         viewpoints: vec![],
     };
     let index = CloudIndex::new(&cloud.points);
-    let patch =
-        PatchExtractor::new(*spec, ExtractMode::Extent).extract_oriented(&cloud, &index, 0, n)?;
+    let extractor = PatchExtractor {
+        min_coverage: TRAINING_MIN_COVERAGE,
+        ..PatchExtractor::new(*spec, ExtractMode::Extent)
+    };
+    let patch = extractor.extract_oriented(&cloud, &index, 0, n)?;
     Some(Built {
         patch,
         truth,

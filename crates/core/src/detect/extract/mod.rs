@@ -23,9 +23,15 @@ pub enum ExtractMode {
 
 /// Neighbours of a grid node whose heights are fitted by a plane to resample the node.
 const FIT_NEIGHBOURS: usize = 8;
-/// A patch whose grid is covered by real points on less than this fraction is refused (the
-/// contact sits on the cloud's border, where half the patch would be invented).
-const MIN_COVERAGE: f32 = 0.7;
+/// A patch whose grid is covered by real points on less than this fraction is refused. A contact
+/// on a straight border of the observed surface (a face's edge, a thin part's silhouette, the rim
+/// of a dropout hole at grazing incidence) covers half its grid; below that the contact itself lies
+/// past the border, on invented surface. Detection accepts patches down to that border, since on
+/// two-view clouds of thin tools most contacts an antipodal sampler finds sit there.
+pub const MIN_COVERAGE: f32 = 0.5;
+/// The coverage limit the shipped mechanics model's narrow cylinders were cut with
+/// ([`crate::synth`]): kept so that its generator, and the model card's command, reproduce it.
+pub const TRAINING_MIN_COVERAGE: f32 = 0.7;
 /// Points whose normal is more than 120° from the patch normal face away from the jaw (the back of
 /// a thin part). Every face a convex edge or corner presents to the jaw (≤ 90° away, plus normal
 /// noise) is kept.
@@ -34,11 +40,17 @@ const BACK_FACING_COS: f32 = -0.5;
 pub struct PatchExtractor {
     pub spec: PatchSpec,
     pub mode: ExtractMode,
+    /// [`ExtractMode::Extent`]: the least covered fraction of the grid accepted.
+    pub min_coverage: f32,
 }
 
 impl PatchExtractor {
     pub fn new(spec: PatchSpec, mode: ExtractMode) -> Self {
-        Self { spec, mode }
+        Self {
+            spec,
+            mode,
+            min_coverage: MIN_COVERAGE,
+        }
     }
 
     /// The patch around cloud point `centre` (whose normal orients it), or `None` where the cloud
@@ -127,7 +139,7 @@ impl PatchExtractor {
                 add(add(c, add(scale(e1, u), scale(e2, v))), scale(n, h))
             })
             .collect();
-        if (covered as f32) < MIN_COVERAGE * spec.points() as f32 {
+        if (covered as f32) < self.min_coverage * spec.points() as f32 {
             return None;
         }
         Some(Patch::from_grid(&xyz, spec, n))
