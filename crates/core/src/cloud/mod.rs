@@ -19,3 +19,4 @@ pub mod inputs;
 pub mod io;
 pub mod preprocess;
 pub mod segmentation;
+pub mod view_depth;

@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use super::grid::UniformGrid;
 use super::index::CloudIndex;
+use super::view_depth::{cloud_spacing, ViewDepth};
 use super::PointCloud;
 use crate::geometry::{cross, dot, norm, normalize, oriented_toward, pca, scale, sub, P3};
 
@@ -163,9 +164,9 @@ fn volume_spacing(points: &[P3], count: usize) -> f32 {
 }
 
 /// Estimates unit normals by PCA over each point's `k` nearest neighbours (itself included;
-/// `k` is raised to at least 3). Orientation: toward the nearest viewpoint when the cloud has
-/// viewpoints; else the sign of the existing normals when present; else away from the centroid.
-/// Non-finite points get a zero normal.
+/// `k` is raised to at least 3). Orientation: toward the viewpoint that measured the point when
+/// the cloud has viewpoints ([`measuring_view`]); else the sign of the existing normals when
+/// present; else away from the centroid. Non-finite points get a zero normal.
 pub fn estimate_normals(cloud: &mut PointCloud, k: usize) {
     let index = CloudIndex::new(&cloud.points);
     let all: Vec<usize> = (0..cloud.points.len()).collect();
@@ -193,6 +194,16 @@ pub fn estimate_normals_at(
         .copied()
         .filter(is_finite3)
         .collect();
+    // Several views fused: which of them could have measured a point is read off their z-buffers.
+    let views: Vec<ViewDepth> = if viewpoints.len() >= 2 {
+        let spacing = cloud_spacing(points, index, None);
+        viewpoints
+            .iter()
+            .map(|&eye| ViewDepth::new(eye, centroid, spacing, points))
+            .collect()
+    } else {
+        Vec::new()
+    };
     which
         .par_iter()
         .map(|&i| {
@@ -206,7 +217,9 @@ pub fn estimate_normals_at(
                 .map(|j| points[j])
                 .collect();
             let n = pca(&nb).1[2];
-            let toward = if let Some(v) = viewpoints
+            let toward = if let Some(v) = measuring_view(&views, p, n) {
+                sub(v, p)
+            } else if let Some(v) = viewpoints
                 .iter()
                 .min_by(|a, b| dist2(**a, p).total_cmp(&dist2(**b, p)))
             {
@@ -219,6 +232,29 @@ pub fn estimate_normals_at(
             oriented_toward(n, toward)
         })
         .collect()
+}
+
+/// Range tolerance of the visibility test in [`measuring_view`] (m): a measured point lies within
+/// ~2σ of the true surface (σ ≈ 0.9 mm at 0.5 m for a D415-class sensor) and 1 mm voxels move it
+/// by up to 0.9 mm: 3 mm, the detector's clearance for the same reasons. Walls thinner than this
+/// look measured from both sides.
+const VISIBILITY_TOLERANCE: f32 = 0.003;
+
+/// The viewpoint that measured `p` in a fused cloud: a surface faces the camera that saw it. Of
+/// the views from which `p` is not hidden behind observed surface (a camera behind the surface
+/// meets the object's other side first), the one looking most squarely along the surface normal
+/// `n`. The nearest viewpoint is no guide with opposing views: on rendered two-view clouds of the
+/// thin tools, 40–46 % of the contact normals pointed into the part.
+fn measuring_view(views: &[ViewDepth], p: P3, n: P3) -> Option<P3> {
+    views
+        .iter()
+        .filter(|v| !v.hidden(p, VISIBILITY_TOLERANCE))
+        .map(|v| {
+            let d = sub(v.eye, p);
+            (v.eye, dot(n, d).abs() / dot(d, d).sqrt().max(1e-9))
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(eye, _)| eye)
 }
 
 /// The points with `min <= p <= max` on every axis (normals kept, viewpoints unchanged).
@@ -486,6 +522,34 @@ mod tests {
             assert!(got == want, "{name}: other points kept");
             assert!(want.len() < c.points.len(), "{name}: nothing removed");
         }
+    }
+
+    #[test]
+    fn fused_normals_face_the_view_that_measured_them_not_the_nearest() {
+        // A 60 mm cube's −x and +x faces, seen by a camera 0.2 m to the −x side and one 1 m to
+        // the +x side: every point is nearer the first, but the +x face only the second can see.
+        let mut points = Vec::new();
+        for i in 0..=60 {
+            for j in 0..=60 {
+                let (y, z) = (-0.03 + i as f32 * 0.001, -0.03 + j as f32 * 0.001);
+                points.push([-0.03, y, z]);
+                points.push([0.03, y, z]);
+            }
+        }
+        let mut c = PointCloud {
+            points,
+            normals: None,
+            viewpoints: vec![[-0.2, 0.0, 0.0], [1.0, 0.0, 0.0]],
+        };
+        estimate_normals(&mut c, 16);
+        let n = c.normals.as_ref().unwrap();
+        for (p, n) in c.points.iter().zip(n) {
+            assert!(n[0] * p[0].signum() > 0.9, "{p:?}: {n:?}");
+        }
+        // One viewpoint: no z-buffer, the nearest (only) viewpoint orients.
+        c.viewpoints.truncate(1);
+        estimate_normals(&mut c, 16);
+        assert!(c.normals.as_ref().unwrap().iter().all(|n| n[0] < -0.9));
     }
 
     #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]

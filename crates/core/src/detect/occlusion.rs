@@ -6,7 +6,7 @@
 //! approach — its palm or finger bases sat in unseen space.
 //!
 //! [`Occlusion`] keeps, per viewpoint, the nearest observed distance in each direction (a z-buffer
-//! over angular bins). A point is *hidden* from a view when an observed point lies more than
+//! over angular bins, [`ViewDepth`]). A point is *hidden* from a view when an observed point lies more than
 //! [`CLEARANCE`] in front of it in its direction, and *unknown* when it is hidden from every view:
 //! such space is treated as occupied ("unknown = occupied", the usual rule of grasp and motion
 //! planners). Directions with no observation (background, dropout) count as seen free.
@@ -16,10 +16,10 @@
 //! hidden surface instead.
 use super::gripper::Gripper;
 use super::pose::{gripper_boxes, GraspPose, CLEARANCE};
-use crate::cloud::index::CloudIndex;
+pub use crate::cloud::view_depth::cloud_spacing;
+use crate::cloud::view_depth::ViewDepth;
 use crate::cloud::PointCloud;
-use crate::geometry::{add, any_perpendicular, cross, dot, mean, norm, normalize, scale, sub, P3};
-use std::collections::HashMap;
+use crate::geometry::{add, mean, scale, P3};
 
 /// Sample spacing on the gripper boxes' faces (m): finer than the finger thickness and the
 /// clearance gap, so no box face slips between samples into unknown space.
@@ -27,38 +27,6 @@ const FACE_SPACING: f32 = 0.004;
 /// A pose with more unknown face samples than this is refused (a lone noisy bin is tolerated,
 /// as [`super::pose::MAX_POINTS_IN_GRIPPER`] tolerates lone cloud points).
 pub const MAX_UNKNOWN_SAMPLES: usize = 3;
-
-/// One view's z-buffer: bins of `bin` rad in the two angles about the view's axis.
-struct ViewDepth {
-    eye: P3,
-    axes: [P3; 3],
-    bin: f32,
-    nearest: HashMap<(i32, i32), f32>,
-}
-
-impl ViewDepth {
-    fn key(&self, q: P3) -> Option<((i32, i32), f32)> {
-        let d = sub(q, self.eye);
-        let z = dot(d, self.axes[2]);
-        if z <= 0.0 {
-            return None;
-        }
-        let (u, v) = (dot(d, self.axes[0]) / z, dot(d, self.axes[1]) / z);
-        let k = (
-            (u.atan() / self.bin).floor() as i32,
-            (v.atan() / self.bin).floor() as i32,
-        );
-        Some((k, norm(d)))
-    }
-
-    fn hidden(&self, q: P3) -> bool {
-        self.key(q).is_some_and(|(k, r)| {
-            self.nearest
-                .get(&k)
-                .is_some_and(|&seen| seen + CLEARANCE < r)
-        })
-    }
-}
 
 /// Per-viewpoint z-buffers of a cloud (see the module notes).
 pub struct Occlusion {
@@ -77,31 +45,14 @@ impl Occlusion {
         let views = cloud
             .viewpoints
             .iter()
-            .map(|&eye| {
-                let z = normalize(sub(centroid, eye));
-                let x = any_perpendicular(z);
-                let distance = norm(sub(centroid, eye)).max(1e-3);
-                let mut v = ViewDepth {
-                    eye,
-                    axes: [x, cross(z, x), z],
-                    bin: (2.0 * spacing / distance).max(1e-5),
-                    nearest: HashMap::new(),
-                };
-                for &p in &cloud.points {
-                    if let Some((k, r)) = v.key(p) {
-                        let e = v.nearest.entry(k).or_insert(r);
-                        *e = e.min(r);
-                    }
-                }
-                v
-            })
+            .map(|&eye| ViewDepth::new(eye, centroid, spacing, &cloud.points))
             .collect();
         Some(Self { views })
     }
 
     /// Whether every view has observed surface in front of `q`.
     pub fn unknown(&self, q: P3) -> bool {
-        self.views.iter().all(|v| v.hidden(q))
+        self.views.iter().all(|v| v.hidden(q, CLEARANCE))
     }
 
     /// Whether the gripper at `pose` keeps out of unknown space (at most
@@ -132,28 +83,6 @@ impl Occlusion {
             .take(MAX_UNKNOWN_SAMPLES + 1)
             .count()
     }
-}
-
-/// The cloud's point spacing (m): the voxel edge when the cloud was voxelised, else the median
-/// nearest-neighbour distance of up to 500 points.
-pub fn cloud_spacing(points: &[P3], index: &CloudIndex, voxel: Option<f32>) -> f32 {
-    if let Some(v) = voxel.filter(|v| v.is_finite() && *v > 0.0) {
-        return v;
-    }
-    let step = (points.len() / 500).max(1);
-    let mut d: Vec<f32> = points
-        .iter()
-        .step_by(step)
-        .filter_map(|p| {
-            let nn = index.nearest(p, 2);
-            nn.get(1).map(|&j| norm(sub(points[j], *p)))
-        })
-        .collect();
-    if d.is_empty() {
-        return 0.001;
-    }
-    d.sort_by(f32::total_cmp);
-    d[d.len() / 2]
 }
 
 /// Points on the six faces of box `(lo, hi)`, at most [`FACE_SPACING`] apart.
