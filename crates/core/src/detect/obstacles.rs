@@ -5,9 +5,16 @@
 //! * the **way in**: the gripper arrives along its approach axis from a pre-grasp pose
 //!   [`SWEEP_BACK`] · finger depth behind; the boxes swept on the way must hold no observed point
 //!   (a measured surface is certain; the hypothesised one is checked at the final pose);
+//! * the **palm stays in sight**: the far finger has to reach behind the object, where the camera
+//!   could not look, but the palm never needs to. A palm in hidden space (behind the observed
+//!   surface on its ray) sits where the real object may well be: on rendered single views of the
+//!   dev meshes, the palm was the gripper part that hit the true object in 53 of 60 colliding
+//!   grasps of the mustard bottle and the apple, with no cloud point inside it. More than
+//!   [`MAX_HIDDEN_PALM_SAMPLES`] of its face samples hidden refuse the pose;
 //! * the **risk**: the share of the gripper's volume at the pose that lies where the sensor could
 //!   not look (behind the observed surface, or on no measured ray), reported per grasp.
 use super::gripper::Gripper;
+use super::occlusion::face_samples;
 use super::pose::{gripper_boxes, GraspPose, MAX_POINTS_IN_GRIPPER};
 use crate::cloud::index::CloudIndex;
 use crate::completion::{RangeImage, Space};
@@ -16,6 +23,9 @@ use crate::geometry::{add, dot, norm, scale, sub, P3};
 /// Pre-grasp stand-off along the approach, in finger depths: the fingers come in from a finger
 /// length behind the grasp, the usual pre-grasp of a parallel jaw.
 pub const SWEEP_BACK: f32 = 1.0;
+/// Palm face samples that may lie in hidden space (a lone noisy pixel is tolerated, as
+/// [`MAX_POINTS_IN_GRIPPER`] tolerates lone cloud points).
+pub const MAX_HIDDEN_PALM_SAMPLES: usize = 3;
 /// Samples per box edge of the risk estimate (4³ per box).
 const RISK_GRID: usize = 4;
 
@@ -58,10 +68,14 @@ pub struct Obstacles<'a> {
     pub hypothesised: &'a [bool],
     /// `[a, b, c, d]`, unit normal toward the camera side.
     pub support: Option<[f32; 4]>,
+    /// What the camera saw (before the table was removed), and its range tolerance (m).
+    pub image: &'a RangeImage,
+    pub tol: f32,
 }
 
 impl Obstacles<'_> {
-    /// Whether the pose (and its way in) clears the support plane and every observed point.
+    /// Whether the pose (and its way in) clears the support plane and every observed point, with
+    /// the palm in sight.
     pub fn accept(&self, p: &GraspPose, g: &Gripper) -> bool {
         let back = SWEEP_BACK * g.finger_depth_m;
         let boxes = swept_boxes(p, g, back);
@@ -74,6 +88,14 @@ impl Obstacles<'_> {
             if below {
                 return false;
             }
+        }
+        let palm = gripper_boxes(g, p.width)[2];
+        let hidden_palm = face_samples(palm)
+            .filter(|&l| matches!(self.image.classify(to_world(p, l), self.tol), Space::Hidden))
+            .take(MAX_HIDDEN_PALM_SAMPLES + 1)
+            .count();
+        if hidden_palm > MAX_HIDDEN_PALM_SAMPLES {
+            return false;
         }
         let reach = boxes
             .iter()
@@ -144,17 +166,36 @@ mod tests {
         }
     }
 
+    /// A camera 0.5 m above the origin; a 30 cm table at z = 0 (2 mm grid) and whatever else it saw.
+    const EYE: P3 = [0.0, 0.0, 0.5];
+    fn seen(extra: &[P3]) -> RangeImage {
+        let mut pts: Vec<P3> = (0..150 * 150)
+            .map(|k| {
+                [
+                    -0.15 + (k % 150) as f32 * 0.002,
+                    -0.15 + (k / 150) as f32 * 0.002,
+                    0.0,
+                ]
+            })
+            .collect();
+        pts.extend_from_slice(extra);
+        RangeImage::new(&pts, EYE).unwrap()
+    }
+
     #[test]
     fn the_table_stays_solid_and_observed_points_block_the_way_in() {
         let g = Gripper::load("piper").unwrap();
         let table = Some([0.0, 0.0, 1.0, 0.0]);
         let none: Vec<P3> = vec![[1.0, 1.0, 1.0]];
         let idx = CloudIndex::new(&none);
+        let image = seen(&[]);
         let obs = Obstacles {
             points: &none,
             index: &idx,
             hypothesised: &[false],
             support: table,
+            image: &image,
+            tol: 0.003,
         };
         // Fingertips reach 10 mm past the centre: at 30 mm they clear the table, at 5 mm not.
         assert!(obs.accept(&pose(0.03), &g));
@@ -176,9 +217,41 @@ mod tests {
             index: &idx,
             hypothesised: &[false; 5],
             support: table,
+            image: &image,
+            tol: 0.003,
         };
         assert!(!o.accept(&pose(0.03), &g));
         o.hypothesised = &[true; 5];
         assert!(o.accept(&pose(0.03), &g));
+    }
+
+    #[test]
+    fn a_palm_behind_observed_surface_is_refused() {
+        let g = Gripper::load("piper").unwrap();
+        let none: Vec<P3> = vec![[1.0, 1.0, 1.0]];
+        let idx = CloudIndex::new(&none);
+        // The camera also saw a 16 cm plate at z = 0.2: the palm under it (30–60 mm above the
+        // fingers' back) sits in space the camera could not look into.
+        let plate: Vec<P3> = (0..80 * 80)
+            .map(|k| {
+                [
+                    -0.08 + (k % 80) as f32 * 0.002,
+                    -0.08 + (k / 80) as f32 * 0.002,
+                    0.2,
+                ]
+            })
+            .collect();
+        let (open, covered) = (seen(&[]), seen(&plate));
+        let mut o = Obstacles {
+            points: &none,
+            index: &idx,
+            hypothesised: &[false],
+            support: None,
+            image: &open,
+            tol: 0.003,
+        };
+        assert!(o.accept(&pose(0.03), &g));
+        o.image = &covered;
+        assert!(!o.accept(&pose(0.03), &g));
     }
 }

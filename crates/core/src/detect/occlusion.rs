@@ -86,7 +86,7 @@ impl Occlusion {
 }
 
 /// Points on the six faces of box `(lo, hi)`, at most [`FACE_SPACING`] apart.
-fn face_samples((lo, hi): (P3, P3)) -> impl Iterator<Item = P3> {
+pub(crate) fn face_samples((lo, hi): (P3, P3)) -> impl Iterator<Item = P3> {
     let steps = |k: usize| ((hi[k] - lo[k]) / FACE_SPACING).ceil().max(1.0) as usize;
     let n = [steps(0), steps(1), steps(2)];
     let at = move |k: usize, i: usize| lo[k] + (hi[k] - lo[k]) * i as f32 / n[k] as f32;

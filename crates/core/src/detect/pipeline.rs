@@ -442,6 +442,8 @@ pub fn detect(
             index: &index,
             hypothesised: &sv.hypothesised,
             support: sv.summary.support_plane,
+            image: &sv.image,
+            tol: sv.tol,
         });
         let accept = |p: &GraspPose| {
             obstacles.as_ref().is_none_or(|o| o.accept(p, gripper))

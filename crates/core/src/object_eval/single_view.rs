@@ -122,6 +122,8 @@ pub fn single_view_grasps(
                     index,
                     hypothesised: &sv.hypothesised,
                     support,
+                    image: &sv.image,
+                    tol: sv.tol,
                 }
                 .accept(p, gripper)
             };
