@@ -329,7 +329,7 @@ fn simulation_note(sim: &Simulation, gripper: &Gripper) -> String {
          ({:?} contact shape, {} kg/m³): `{}` gripper ({} N per finger, {} m/s per finger), \
          μ = {}, jaws open at the grasp, close without gravity until both fingers stall, lift \
          {} m in {} s, hold {} s, then {} shake stages ({}); held = touching both pads after the \
-         last. Physics step {:.2} ms with {} solver substeps.",
+         last. Physics step {:.2} ms with {} solver substep(s) of {} Gauss–Seidel passes.",
         c.object_shape,
         c.density_kg_m3,
         gripper.name,
@@ -346,7 +346,8 @@ fn simulation_note(sim: &Simulation, gripper: &Gripper) -> String {
             .collect::<Vec<_>>()
             .join(", "),
         1e3 * c.dt_s,
-        c.solver_iterations
+        c.solver_iterations,
+        c.pgs_iterations
     )
 }
 

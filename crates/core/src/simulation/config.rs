@@ -90,12 +90,22 @@ pub struct SimConfig {
     /// mostly hollow or packaged; YCB's cracker box, mustard bottle and apple weigh 411 g, 603 g
     /// and 68 g for solid volumes near 2.5 L, 0.75 L and 0.2 L (160–800 kg/m³).
     pub density_kg_m3: f32,
-    /// Physics step (s): 240 Hz, rapier's solver at its default iterations.
+    /// Physics step (s): 240 Hz.
     pub dt_s: f32,
-    /// Rapier's solver substeps per step (its `num_solver_iterations`). 16, not rapier's 4: at 4
-    /// a finger capped at 70 N pressed a box with 87 N (the solver's residual, 24 % over the cap,
-    /// inflating friction too), at 16 with 74 N (traced on the primitive box).
+    /// Rapier's solver substeps per step (its `num_solver_iterations`). 1, not rapier's 4: with
+    /// substeps (one Gauss–Seidel pass each, positions integrated after every pass) the light
+    /// fingers, held by their joints and pressed off-centre by 70 N contacts, never settled: a
+    /// squeezed, unloaded box and both fingers kept an angular velocity of ~0.25 rad/s about the
+    /// closing axis that the position correction cancelled every step, and the pads' friction
+    /// spent 37 % of its capacity (μ·N) fighting it (76 % at peaks), so the 0.5 g shake turned
+    /// the box by 0.2 rad (traced on the primitive box, 16 substeps). One step with
+    /// [`Self::pgs_iterations`] passes solves joints and contacts together before integrating:
+    /// friction then carries 2 % of its capacity, the load the box's weight needs.
     pub solver_iterations: usize,
+    /// Gauss–Seidel passes per substep (rapier's `num_internal_pgs_iterations`). 16: at 16 and 32
+    /// the centred box's slip over the whole protocol was 0.9 and 0.3 mm (traced), at 8 passes
+    /// with 2 substeps 1.9 mm.
+    pub pgs_iterations: usize,
     /// Contact stiffness as rapier's natural frequency (Hz). Rapier's default (30 Hz) is soft:
     /// its stiffness scales with the bodies' masses, so a finger pressing with 70 N sinks
     /// millimetres into a light object; 1 kHz keeps that under rapier's allowed error.
@@ -126,7 +136,8 @@ impl Default for SimConfig {
             friction: 0.5,
             density_kg_m3: 400.0,
             dt_s: 1.0 / 240.0,
-            solver_iterations: 16,
+            solver_iterations: 1,
+            pgs_iterations: 16,
             contact_frequency_hz: 1000.0,
             length_unit_m: 0.1,
             object_shape: ObjectShape::default(),
@@ -153,6 +164,7 @@ impl SimConfig {
                 1.0,
                 256.0,
             ),
+            ("PGS iterations", self.pgs_iterations as f32, 1.0, 256.0),
             ("contact frequency", self.contact_frequency_hz, 1.0, 1e5),
             ("length unit", self.length_unit_m, 1e-3, 10.0),
             ("closing time", self.max_close_s, 0.01, 60.0),

@@ -3,20 +3,29 @@
 //! boxes are the ones the detector's collision check uses ([`gripper_boxes`]): pads are flat faces,
 //! the finger width across the closing axis.
 //!
-//! The two fingers are driven independently, each by a velocity motor at the preset's closing
-//! speed whose force is capped at the preset's limit, so a stalled finger squeezes with exactly
-//! that force. A mimic coupling (finger 1 slaved to finger 0's mirror image by a stiff velocity
-//! servo) was tried and measured worse: the servo's one-step lag made the follower chatter
-//! (±0.1–0.3 m/s) and shook the squeezed mustard bottle out during the closing or the lift.
+//! The fingers move as one mechanism, as a Panda's or a Piper's do (one drive, mirrored jaws):
+//! each finger slides on its own prismatic joint to the hand (which alone holds its orientation),
+//! a force-capped linear actuator between the two fingers squeezes them together, and finger 0's
+//! joint limits are moved every step to keep the pads symmetric about the hand's centre plane
+//! ([`GripperBodies::centre`]). Before, each finger had its own force-capped motor to the hand:
+//! once both stalled the squeezed pair was free to slide along the closing axis (nothing in two
+//! saturated motors fixes their midpoint), and under the shake along the closing axis it drifted
+//! 20 mm to one finger's travel limit and was thrown out (traced: both pads at −0.045 m/s; the
+//! box grasped with the jaws fully open dropped at the last stage). A mimic coupling through a
+//! stiff velocity servo on finger 1, tried earlier, chattered (±0.1–0.3 m/s): here the coupling
+//! is a position limit and the squeeze an internal force, so neither fights the other. A chain
+//! (finger 1 jointed to finger 0) was tried and let finger 1 turn by 0.6 rad under a sphere's
+//! off-centre contact, so each finger's orientation is held by the hand directly.
 //!
 //! The hand is a velocity-based kinematic body given, each step, the velocity that takes it to
 //! the next pose: with a position-based one the joints saw the hand jump at the end of the step
 //! and the fingers trailed it by one step of motion (2.9 mm at the 1 g shake's peak speed, traced).
 //!
-//! Each finger's moving mass is the object's mass (at least 20 g, a Panda finger): rapier's
-//! iterative solver lets a squeezed object creep when finger and object masses differ by an
-//! order of magnitude either way (measured: a centred 154 g box slid out of 20 g fingers; a
-//! 13 g mug was pushed through by 0.5 kg fingers). A numerical choice, stated, not a physical one.
+//! Each finger's moving mass is the object's mass (at least 20 g, a Panda finger). An earlier
+//! round measured a squeezed object creeping when finger and object masses differed tenfold; with
+//! the solver settings of [`super::SimConfig`] and the coupled fingers that is gone (the centred
+//! 154 g box slips 0.95 mm over the protocol with 20 g fingers, 0.9 mm with 154 g ones, traced),
+//! but the rule is kept, a numerical choice, stated, not a physical one.
 use crate::detect::gripper::Gripper;
 use crate::detect::pose::gripper_boxes;
 use crate::geometry::P3;
@@ -60,6 +69,10 @@ impl Actuation {
 pub struct GripperBodies {
     pub hand: RigidBodyHandle,
     pub fingers: [RigidBodyHandle; 2],
+    /// Finger 0's joint to the hand, whose limits hold the pads symmetric (see [`Self::centre`]).
+    pub centring: ImpulseJointHandle,
+    /// Finger centres along the closing axis at the open pose (m).
+    centre_y_m: [f32; 2],
     pub finger_colliders: [ColliderHandle; 2],
     pub palm_collider: ColliderHandle,
     /// How far each finger may travel inward before its pad reaches the centre plane (m).
@@ -124,6 +137,7 @@ pub fn insert_gripper(
     let mut finger_y = [0.0; 2];
     let (c0, h0) = centre_half(&f_plus);
     let travel_m = c0.y - h0.y;
+    let centres = [f_plus, f_minus].map(|b| centre_half(&b).0);
     for (k, b) in [f_plus, f_minus].iter().enumerate() {
         let (c, h) = centre_half(b);
         let body = bodies.insert(
@@ -141,31 +155,62 @@ pub fn insert_gripper(
             body,
             bodies,
         );
-        // Finger 0 sits on +y and closes toward −y; finger 1 the mirror image. The joint
-        // coordinate is 0 at the open pose.
-        let (limits, velocity) = if k == 0 {
-            ([-travel_m, 0.0], -act.closing_speed_m_s)
-        } else {
-            ([0.0, travel_m], act.closing_speed_m_s)
-        };
-        // Force-based damper F = D·(v_target − v), D chosen so F reaches the cap once the finger
-        // is slowed by 1 %: a stalled finger presses with the force limit, not less.
-        let damping = 100.0 * act.force_limit_n / act.closing_speed_m_s;
-        let joint = PrismaticJointBuilder::new(Vector::y_axis())
-            .local_anchor1(Point::from(c))
-            .local_anchor2(Point::origin())
-            .limits(limits)
-            .motor_model(MotorModel::ForceBased)
-            .motor_velocity(velocity, damping)
-            .motor_max_force(act.force_limit_n)
-            .contacts_enabled(false);
-        joints.insert(hand, body, joint, true);
         fingers[k] = body;
         finger_y[k] = c.y;
     }
+    // Finger 0 (+y) slides on the hand, held by its joint's limits at the position that keeps
+    // the pads symmetric about the hand's centre plane (moved each step by `centre`): the
+    // mechanism's coupling. Its joint coordinate is 0 at the open pose, −travel at the centre.
+    let centring = joints.insert(
+        hand,
+        fingers[0],
+        PrismaticJointBuilder::new(Vector::y_axis())
+            .local_anchor1(Point::from(centres[0]))
+            .local_anchor2(Point::origin())
+            .limits([0.0, 0.0])
+            .contacts_enabled(false),
+        true,
+    );
+    // Finger 1 (−y) slides on the hand, free along the closing axis (joint coordinate 0 at the
+    // open pose, +travel at the centre plane).
+    joints.insert(
+        hand,
+        fingers[1],
+        PrismaticJointBuilder::new(Vector::y_axis())
+            .local_anchor1(Point::from(centres[1]))
+            .local_anchor2(Point::origin())
+            .limits([0.0, travel_m])
+            .contacts_enabled(false),
+        true,
+    );
+    // The drive: a linear actuator between the fingers along the closing axis (a joint that
+    // locks nothing, only motorised), a velocity motor at the two fingers' combined closing speed
+    // whose force is capped at the limit. Acting between the fingers, it presses each pad with
+    // exactly the cap once they stall. Force-based damper F = D·(v_target − v), D chosen so F
+    // reaches the cap once the pair is slowed by 1 %. The fingers' orientation is held by their
+    // own joints to the hand, not through one another (a chain finger → finger let the outer
+    // finger turn by 0.6 rad under a sphere's off-centre contact, traced).
+    let closing = 2.0 * act.closing_speed_m_s;
+    let damping = 100.0 * act.force_limit_n / closing;
+    joints.insert(
+        fingers[0],
+        fingers[1],
+        GenericJointBuilder::new(JointAxesMask::empty())
+            .local_axis1(Vector::y_axis())
+            .local_axis2(Vector::y_axis())
+            .local_anchor1(Point::from(centres[1] - centres[0]))
+            .local_anchor2(Point::origin())
+            .motor_model(JointAxis::LinX, MotorModel::ForceBased)
+            .motor_velocity(JointAxis::LinX, closing, damping)
+            .motor_max_force(JointAxis::LinX, act.force_limit_n)
+            .contacts_enabled(false),
+        true,
+    );
     GripperBodies {
         hand,
         fingers,
+        centring,
+        centre_y_m: [centres[0].y, centres[1].y],
         finger_colliders,
         palm_collider,
         travel_m,
@@ -208,6 +253,19 @@ impl GripperBodies {
         let angvel = (hand_pose.rotation * now.rotation.inverse()).scaled_axis() / dt;
         hand.set_linvel(linvel, true);
         hand.set_angvel(angvel, true);
+    }
+
+    /// Moves finger 0's joint limits to the coordinate that puts the pads symmetric about the
+    /// hand's centre plane at the current opening: the pair can no longer drift along the
+    /// closing axis, as the fingers of a Panda or Piper hand (one drive, mirrored) cannot. The
+    /// target lags by one step, a fraction of a millimetre while closing, none once stalled.
+    pub fn centre(&self, joints: &mut ImpulseJointSet) {
+        let half = (self.finger_y[0] - self.finger_y[1]) / 2.0;
+        let open_half = (self.centre_y_m[0] - self.centre_y_m[1]) / 2.0;
+        let q = (half - open_half).clamp(-self.travel_m, 0.0);
+        if let Some(j) = joints.get_mut(self.centring) {
+            j.data.set_limits(JointAxis::LinX, [q, q]);
+        }
     }
 
     /// Opening between the pads (m).

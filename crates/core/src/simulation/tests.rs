@@ -34,10 +34,50 @@ fn box_grasp(x: f32) -> SimGrasp {
 
 #[test]
 fn box_grasped_across_its_faces_at_the_centre_holds() {
+    // 154 g, 70 N per finger at μ = 0.5: 70 N of friction against at most 3 N of load (2 g).
     let r = trial(&long_box(), box_grasp(0.0), &SimConfig::default());
     assert_eq!(r.outcome, Outcome::Held, "{r:?}");
-    assert!((r.closed_width_m - 0.04).abs() < 2e-3, "{r:?}");
-    assert!(r.slip_m < 0.02, "{r:?}");
+    assert!((r.closed_width_m - 0.04).abs() < 1e-3, "{r:?}");
+    assert!(r.slip_m < 0.002, "{r:?}");
+}
+
+#[test]
+fn heavy_box_held_by_its_top_with_a_weaker_gripper_holds() {
+    // 100 × 60 × 100 mm at 1000 kg/m³ (600 g, a full carton), grasped from the top across its
+    // 60 mm faces by the piper preset (40 N per finger, μ = 0.5), the pads on the top 40 mm:
+    // 40 N of friction against 5.9 N of weight, 11.8 N in the 1 g vertical shake. The 1 g
+    // lateral shakes load the pads with 0.6 kg · g · 30 mm = 0.18 N·m about the closing axis,
+    // against at least 2 · μ · 40 N · 11.5 mm = 0.46 N·m of torsional friction (two 20 × 40 mm
+    // patches under uniform pressure; more with the load at their corners): it holds.
+    let mesh = box_mesh([0.0, 0.0, 0.05], [0.05, 0.03, 0.05]);
+    let g = Gripper::load("piper").unwrap();
+    let act = Actuation::from_gripper(&g, Path::new("piper")).unwrap();
+    let cfg = SimConfig {
+        density_kg_m3: 1000.0,
+        ..SimConfig::default()
+    };
+    let object = SimObject::new(&mesh, cfg.density_kg_m3).unwrap();
+    assert!((object.mass_kg() - 0.6).abs() < 1e-3);
+    let index = MeshIndex::new(&mesh).unwrap();
+    let grasp = SimGrasp {
+        position: [0.0, 0.0, 0.09],
+        rotation: TOP_DOWN,
+        width: 0.06,
+    };
+    let r = run_trial(&object, &index, &g, act, &grasp, &cfg).unwrap();
+    assert_eq!(r.outcome, Outcome::Held, "{r:?}");
+    assert!((r.closed_width_m - 0.06).abs() < 1e-3, "{r:?}");
+    assert!(r.slip_m < 0.005, "{r:?}");
+}
+
+#[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
+#[test]
+fn mustard_bottle_grasped_across_its_body_holds() {
+    // See `mustard_grasp`: the pads span a 12° taper, inside μ = 0.5's friction cone.
+    let mesh = mustard_mesh();
+    let r = trial(&mesh, mustard_grasp(), &SimConfig::default());
+    assert_eq!(r.outcome, Outcome::Held, "{r:?}");
+    assert!(r.slip_m < 0.015, "{r:?}");
 }
 
 #[test]
@@ -54,16 +94,13 @@ fn box_grasped_far_off_its_centre_of_mass_with_low_friction_slips() {
     };
     let r = trial(&long_box(), box_grasp(0.07), &cfg);
     assert!(r.outcome == Outcome::Dropped || r.slip_m > 0.02, "{r:?}");
-    // At the centre of mass, with more friction, it holds. It should not move at all; rapier's
-    // friction lets it creep (measured 14 mm, mostly a slow turn about the closing axis during
-    // the shake: a known limit of the trial, see docs/simulation/acronym.md), so the bound is
-    // the 20 mm the off-centre box exceeds.
+    // At the centre of mass, with more friction, it holds and barely moves.
     let cfg = SimConfig {
         friction: 0.3,
         ..SimConfig::default()
     };
     let centre = trial(&long_box(), box_grasp(0.0), &cfg);
-    assert!(centre.success() && centre.slip_m < 0.02, "{centre:?}");
+    assert!(centre.success() && centre.slip_m < 0.002, "{centre:?}");
 }
 
 #[test]
@@ -186,7 +223,8 @@ fn acronym_probe() {
             resolution => ObjectShape::ConvexParts { resolution },
         },
         dt_s: 1.0 / env("HZ", 240.0),
-        solver_iterations: env("ITER", 16.0) as usize,
+        solver_iterations: env("ITER", 1.0) as usize,
+        pgs_iterations: env("PGS", 16.0) as usize,
         ..SimConfig::default()
     };
     let g = Gripper::load("franka").unwrap();
@@ -231,10 +269,13 @@ fn trace_probe() {
             resolution => ObjectShape::ConvexParts { resolution },
         },
         dt_s: 1.0 / env("HZ", 240.0),
-        solver_iterations: env("ITER", 16.0) as usize,
+        solver_iterations: env("ITER", 1.0) as usize,
+        pgs_iterations: env("PGS", 16.0) as usize,
         ..SimConfig::default()
     };
+    let gripper_name = if obj == "cracker" { "piper" } else { "franka" };
     let (mesh, grasp) = match obj.as_str() {
+        "cracker" => (cracker_mesh(), cracker_grasp()),
         "mug" => {
             let dir = crate::cloud::io::tests::data("grasps/acronym");
             let h5 = dir.join("Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5");
@@ -247,32 +288,47 @@ fn trace_probe() {
             (mesh, super::acronym::acronym_sim_grasp(&a.transforms[i]))
         }
         "mustard" => (mustard_mesh(), mustard_grasp()),
-        _ => (long_box(), box_grasp(env("X", 0.0))),
+        "sphere" => (
+            icosphere([0.0; 3], 0.03, 3),
+            SimGrasp {
+                position: [0.0, 0.0, env("Z", 0.0)],
+                rotation: TOP_DOWN,
+                width: env("W", 0.06),
+            },
+        ),
+        _ => {
+            let mut g = box_grasp(env("X", 0.0));
+            g.width = env("W", g.width);
+            (long_box(), g)
+        }
     };
     cfg.friction = env("MU", cfg.friction);
     cfg.gravity = env("G", cfg.gravity);
     cfg.contact_frequency_hz = env("CF", cfg.contact_frequency_hz);
 
-    let g = Gripper::load("franka").unwrap();
-    let act = Actuation::from_gripper(&g, Path::new("franka")).unwrap();
+    let g = Gripper::load(gripper_name).unwrap();
+    let act = Actuation::from_gripper(&g, Path::new(gripper_name)).unwrap();
     let object = SimObject::with_shape(&mesh, cfg.density_kg_m3, cfg.object_shape).unwrap();
     let index = MeshIndex::new(&mesh).unwrap();
     let mut trace = Vec::new();
     let r = run_trial_traced(&object, &index, &g, act, &grasp, &cfg, Some(&mut trace)).unwrap();
     let every = env("EVERY", 10.0) as usize;
+    let (t0, t1) = (env("T0", 0.0), env("T1", 1e9));
     eprintln!(
         "mass {:.1} g, {} parts",
         1e3 * object.mass_kg(),
         object.parts
     );
     for (k, s) in trace.iter().enumerate() {
-        if k % every == 0 || k + 1 == trace.len() {
+        if (k % every == 0 && s.t >= t0 && s.t <= t1) || k + 1 == trace.len() {
             eprintln!(
-                "{:.3} {:<28} pads {:+.4} {:+.4} v {:+.3} {:+.3} F {:6.1} {:6.1} n {} {} pen {:.4} {:.4} palm {:.1} off {:.4} {:.4} com {:+.4} {:+.4} {:+.4} along {:+.4} turn {:.3}",
+                "{:.3} {:<28} pads {:+.4} {:+.4} v {:+.3} {:+.3} F {:6.1} {:6.1} n {} {} pen {:.4} {:.4} palm {:.1} off {:.4} {:.4} com {:+.4} {:+.4} {:+.4} along {:+.4} turn {:.3} fr {:.1} {:.1} fturn {:.4} {:.4} slipv {:+.4} {:+.4} {:+.4}",
                 s.t, s.phase, s.pad_y_m[0], s.pad_y_m[1], s.finger_speed_m_s[0], s.finger_speed_m_s[1],
                 s.pad_force_n[0], s.pad_force_n[1], s.pad_contacts[0], s.pad_contacts[1],
                 s.pad_penetration_m[0], s.pad_penetration_m[1], s.palm_force_n, s.finger_off_axis_m[0], s.finger_off_axis_m[1], s.object_com_hand_m[0],
-                s.object_com_hand_m[1], s.object_com_hand_m[2], s.object_along_pads_m, s.object_turn_rad
+                s.object_com_hand_m[1], s.object_com_hand_m[2], s.object_along_pads_m, s.object_turn_rad,
+                s.pad_friction_n[0], s.pad_friction_n[1], s.finger_turn_rad[0], s.finger_turn_rad[1],
+                s.object_slip_m_s[0], s.object_slip_m_s[1], s.object_slip_m_s[2]
             );
         }
     }
@@ -310,5 +366,23 @@ fn mustard_grasp() -> SimGrasp {
         position,
         rotation,
         width: 0.056,
+    }
+}
+
+/// YCB's cracker box (scan frame: z up, base at z ≈ 0; 72 × 164 × 213 mm bounding box).
+fn cracker_mesh() -> TriMesh {
+    let path = crate::cloud::io::tests::data("meshes/ycb/003_cracker_box.ply");
+    crate::cloud::io::load_mesh(path, crate::cloud::io::Units::Metres).unwrap()
+}
+
+/// A top-down grasp across the cracker box's 72 mm faces, above its centre of mass (the centre
+/// of its bounding box in x and y), the grasp centre 10 mm below the top: gravity pulls along
+/// the pads, with no lever about them.
+fn cracker_grasp() -> SimGrasp {
+    SimGrasp {
+        position: [-0.0129, -0.0141, 0.200],
+        // Columns: approach −z, closing x, binormal approach × closing = −y.
+        rotation: [[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]],
+        width: 0.072,
     }
 }

@@ -30,4 +30,12 @@ pub struct TraceStep {
     pub object_along_pads_m: f32,
     /// How far the object has turned relative to the hand since the start (rad).
     pub object_turn_rad: f32,
+    /// Friction force each pad exerts on the object (N): the magnitude of the summed tangent
+    /// impulses of the step, to set against `μ ·` [`Self::pad_force_n`].
+    pub pad_friction_n: [f32; 2],
+    /// How far each finger has turned relative to the hand (rad): the joints' angular error.
+    pub finger_turn_rad: [f32; 2],
+    /// The object's centre-of-mass velocity relative to the fingers' mean, in the hand frame
+    /// (approach, closing, binormal; m/s): the slip rate.
+    pub object_slip_m_s: [f32; 3],
 }

@@ -95,6 +95,25 @@ pub fn rigid_rotation(r: &[[f32; 3]; 3]) -> Result<UnitQuaternion<Real>> {
     ))
 }
 
+/// Starts each step's friction from zero instead of warm-starting it. Rapier 0.22 stores a
+/// contact's friction impulse as two components in a tangent basis that it picks afresh every
+/// step along the bodies' relative velocity, and warm-starts the next step with those
+/// components in the new basis: between a squeezed object and a pad, where that velocity is
+/// noise, the carried impulse lands in a random direction each step, and the solver spends
+/// friction undoing it. Traced on the centred, unloaded box at 70 N: the pads' friction summed
+/// to 42 % of μ·N without this reset and 5 % with it (the box's weight needs 2 %). Bullet
+/// disabled friction warm starting for the same reason (bulletphysics/bullet3#2402). The normal
+/// impulses are still warm-started.
+struct FreshFriction;
+
+impl PhysicsHooks for FreshFriction {
+    fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
+        for c in context.solver_contacts.iter_mut() {
+            c.warmstart_tangent_impulse = Default::default();
+        }
+    }
+}
+
 /// A rapier world with the object at rest in the mesh frame and the open gripper.
 struct World {
     bodies: RigidBodySet,
@@ -130,7 +149,7 @@ impl World {
             &mut self.multibody,
             &mut self.ccd,
             None,
-            &(),
+            &FreshFriction,
             &(),
         );
         self.time += self.params.dt;
@@ -142,13 +161,29 @@ impl World {
             .is_some_and(|p| p.has_any_active_contact)
     }
 
-    /// Normal force (N), active contact points and deepest penetration (m) between `c` and the
-    /// object over the last step.
-    fn pad_contact(&self, c: ColliderHandle) -> (f32, usize, f32) {
+    /// Normal force (N), active contact points, deepest penetration (m) and friction force (N)
+    /// between `c` and the object over the last step.
+    ///
+    /// The forces come from the impulses of the step's last solver substep (scaled by the
+    /// substeps), not from rapier's per-step totals: those count the warm-start impulse carried
+    /// over from the previous step once more, so they read (substeps + 1)/substeps too high
+    /// (a 70 N cap read 74.4 N at 16 substeps, 87 N at 4 and 140 N at 1, traced; an earlier
+    /// round took this for the motor overshooting its cap). The friction force is the sum of the
+    /// points' tangent impulse magnitudes, to set against μ times the normal force: where it is
+    /// near it, the contact is sliding or about to.
+    fn pad_contact(&self, c: ColliderHandle) -> (f32, usize, f32, f32) {
         let Some(pair) = self.narrow.contact_pair(c, self.object_collider) else {
-            return (0.0, 0, 0.0);
+            return (0.0, 0, 0.0, 0.0);
         };
-        let force = pair.total_impulse_magnitude() / self.params.dt;
+        let per_s = self.params.num_solver_iterations.get() as f32 / self.params.dt;
+        // The narrow phase runs at the end of the step, after the solver wrote its impulses back:
+        // the solver contacts it made for the next step carry this step's last-substep impulses.
+        let active = || pair.manifolds.iter().flat_map(|m| &m.data.solver_contacts);
+        let force = active().map(|c| c.warmstart_impulse).sum::<f32>() * per_s;
+        let friction = active()
+            .map(|c| c.warmstart_tangent_impulse.norm())
+            .sum::<f32>()
+            * per_s;
         let points = pair
             .manifolds
             .iter()
@@ -157,7 +192,7 @@ impl World {
         let depth = pair
             .find_deepest_contact()
             .map_or(0.0, |(_, c)| (-c.dist).max(0.0));
-        (force, points, depth)
+        (force, points, depth, friction)
     }
 
     fn record(&mut self, g: &GripperBodies) {
@@ -169,6 +204,12 @@ impl World {
         let turn = (hand.rotation.inverse() * self.bodies[self.object].position().rotation)
             .angle_to(&self.start_rotation);
         let c = g.finger_colliders.map(|c| self.pad_contact(c));
+        let finger_turn_rad = g
+            .fingers
+            .map(|f| self.bodies[f].position().rotation.angle_to(&hand.rotation));
+        let fingers_vel =
+            (self.bodies[g.fingers[0]].linvel() + self.bodies[g.fingers[1]].linvel()) / 2.0;
+        let slip = hand.rotation.inverse() * (self.bodies[self.object].linvel() - fingers_vel);
         let step = TraceStep {
             t: self.time,
             phase: self.phase.clone(),
@@ -185,6 +226,9 @@ impl World {
             object_com_hand_m: [com.x, com.y, com.z],
             object_along_pads_m: com.x - (g.finger_x[0] + g.finger_x[1]) / 2.0,
             object_turn_rad: turn,
+            pad_friction_n: c.map(|c| c.3),
+            finger_turn_rad,
+            object_slip_m_s: [slip.x, slip.y, slip.z],
         };
         if let Some(t) = &mut self.trace {
             t.push(step);
@@ -258,7 +302,8 @@ pub fn run_trial_traced(
             .density(0.0)
             .friction(cfg.friction)
             .restitution(0.0)
-            .collision_groups(OBJECT_GROUPS),
+            .collision_groups(OBJECT_GROUPS)
+            .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
         object_body,
         &mut bodies,
     );
@@ -282,6 +327,7 @@ pub fn run_trial_traced(
         num_solver_iterations: std::num::NonZeroUsize::new(cfg.solver_iterations.max(1))
             .expect("at least one"),
         length_unit: cfg.length_unit_m,
+        num_internal_pgs_iterations: cfg.pgs_iterations.max(1),
         ..IntegrationParameters::default()
     };
     let mut w = World {
@@ -306,6 +352,7 @@ pub fn run_trial_traced(
     // One step: the hand sent to its next pose, physics, then the fingers' state read back.
     let advance = |w: &mut World, g: &mut GripperBodies, pose: Isometry<Real>, gravity: f32| {
         g.drive(&mut w.bodies, pose, w.params.dt);
+        g.centre(&mut w.joints);
         w.step(gravity);
         g.measure(&w.bodies);
         w.record(g);
