@@ -100,11 +100,11 @@ pub struct SimConfig {
     /// spent 37 % of its capacity (μ·N) fighting it (76 % at peaks), so the 0.5 g shake turned
     /// the box by 0.2 rad (traced on the primitive box, 16 substeps). One step with
     /// [`Self::pgs_iterations`] passes solves joints and contacts together before integrating:
-    /// friction then carries 2 % of its capacity, the load the box's weight needs.
+    /// friction then carries 3–5 % of its capacity (the box's weight needs 2 %).
     pub solver_iterations: usize,
     /// Gauss–Seidel passes per substep (rapier's `num_internal_pgs_iterations`). 16: at 16 and 32
-    /// the centred box's slip over the whole protocol was 0.9 and 0.3 mm (traced), at 8 passes
-    /// with 2 substeps 1.9 mm.
+    /// the centred box's slip over the whole protocol was 0.9 and 0.3 mm (traced); with the
+    /// earlier independent fingers, 2 substeps of 8 passes let it slip 1.9 mm.
     pub pgs_iterations: usize,
     /// Contact stiffness as rapier's natural frequency (Hz). Rapier's default (30 Hz) is soft:
     /// its stiffness scales with the bodies' masses, so a finger pressing with 70 N sinks
