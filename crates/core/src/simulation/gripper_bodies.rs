@@ -258,7 +258,9 @@ impl GripperBodies {
     /// Moves finger 0's joint limits to the coordinate that puts the pads symmetric about the
     /// hand's centre plane at the current opening: the pair can no longer drift along the
     /// closing axis, as the fingers of a Panda or Piper hand (one drive, mirrored) cannot. The
-    /// target lags by one step, a fraction of a millimetre while closing, none once stalled.
+    /// target lags by one step, a fraction of a millimetre while closing, none once stalled; the
+    /// limit is not rigid under load: on the unit-test box the pads' midpoint left the centre
+    /// plane by at most 3.3 mm, in the 1 g shake along the closing axis (traced).
     pub fn centre(&self, joints: &mut ImpulseJointSet) {
         let half = (self.finger_y[0] - self.finger_y[1]) / 2.0;
         let open_half = (self.centre_y_m[0] - self.centre_y_m[1]) / 2.0;

@@ -176,12 +176,17 @@ impl World {
             return (0.0, 0, 0.0, 0.0);
         };
         let per_s = self.params.num_solver_iterations.get() as f32 / self.params.dt;
-        // The narrow phase runs at the end of the step, after the solver wrote its impulses back:
-        // the solver contacts it made for the next step carry this step's last-substep impulses.
-        let active = || pair.manifolds.iter().flat_map(|m| &m.data.solver_contacts);
-        let force = active().map(|c| c.warmstart_impulse).sum::<f32>() * per_s;
-        let friction = active()
-            .map(|c| c.warmstart_tangent_impulse.norm())
+        // The solver wrote the step's last-substep impulses into the manifolds' points as their
+        // warm start (the solver contacts rebuilt after the step carry them too, but the friction
+        // reset has already cleared theirs). Points the step did not solve keep zeros.
+        let data = || {
+            pair.manifolds
+                .iter()
+                .flat_map(|m| m.points.iter().map(|p| &p.data))
+        };
+        let force = data().map(|d| d.warmstart_impulse).sum::<f32>() * per_s;
+        let friction = data()
+            .map(|d| d.warmstart_tangent_impulse.norm())
             .sum::<f32>()
             * per_s;
         let points = pair
