@@ -1,5 +1,5 @@
 //! `rcvgrasp detect`: sensor data in, ranked collision-checked grasps out.
-use super::{bounds, PairingArg, ScorerArgs, UnitsArg};
+use super::{bounds, PairingArg, RankingArg, ScorerArgs, UnitsArg};
 
 /// How contact centres are sampled.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -111,6 +111,10 @@ pub struct Args {
     /// the gripper can span.
     #[arg(long)]
     pub all_pairs: bool,
+    /// Order of the graspable candidates: friction-margin (default: the score times the chance
+    /// that an unknown friction, 0.2–1.0, holds the pair) or score (the thesis).
+    #[arg(long, value_enum, default_value = "friction-margin")]
+    pub ranking: RankingArg,
     /// Patch extraction.
     #[arg(long, value_enum, default_value = "extent")]
     pub patch_mode: PatchModeArg,
@@ -250,6 +254,7 @@ pub fn options(a: &Args) -> DetectOptions {
         top: a.top,
         pairing: a.pairing.into(),
         all_pairs: a.all_pairs,
+        ranking: a.ranking.into(),
         voxel_mm: a.voxel_mm,
         keep_outliers: a.keep_outliers,
         // `run` refuses any other count than six.

@@ -2,7 +2,7 @@
 //! model, the analytic scorer and the antipodal sampler, each on mesh-sampled and rendered two-view
 //! clouds — plus ACRONYM agreement; writes `report.md`, `report.json` and PNG figures. The measuring
 //! lives in `rcvgrasp_core::object_eval`; this file orchestrates and writes files.
-use super::{progress_bar, ModelArgs, ModelChoice, PairingArg};
+use super::{progress_bar, ModelArgs, ModelChoice, PairingArg, RankingArg};
 use crate::grasp_views::{gripper_solids, three_views, Legend};
 use crate::plots::{grouped_bars, histograms, line_panels, Series};
 use crate::viewer::pages::write_object_page;
@@ -72,6 +72,9 @@ pub struct Args {
     /// surfaces across its closing line) or all-samples (pairs among the sampled contacts, the thesis).
     #[arg(long, value_enum, default_value = "both")]
     pub pairing: PairingArg,
+    /// Order of the graspable candidates: friction-margin (default) or score (the thesis).
+    #[arg(long, value_enum, default_value = "friction-margin")]
+    pub ranking: RankingArg,
     /// Also simulate every returned grasp (close, lift, shake on the true mesh, as `rcvgrasp
     /// simulate`): simulated success@1/@5/@10 beside force closure and a figure per object of
     /// which of the top 10 held. Needs the gripper's force limit and closing speed.
@@ -522,6 +525,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     cfg.detect.samples = a.samples;
     cfg.detect.seed = a.seed;
     cfg.detect.pairing = a.pairing.into();
+    cfg.detect.ranking = a.ranking.into();
     let mut mesh_points = a.mesh_points;
     if a.quick {
         cfg.detect.samples = a.samples.min(60);

@@ -13,6 +13,7 @@ pub mod synth;
 pub mod train;
 
 use rcvgrasp_core::detect::pairing::Pairing;
+use rcvgrasp_core::detect::ranking::Ranking;
 use rcvgrasp_core::scorer::{AnalyticScorer, PairScorer};
 use rcvgrasp_core::{GraspConstraints, PatchSpec};
 use rcvgrasp_model::{LearnedScorer, ShippedModel};
@@ -36,6 +37,25 @@ impl From<PairingArg> for Pairing {
             PairingArg::ClosingLine => Pairing::ClosingLine,
             PairingArg::AllSamples => Pairing::AllSamples,
             PairingArg::Both => Pairing::Both,
+        }
+    }
+}
+
+/// `--ranking`: the order of the graspable candidates through NMS and the pose search.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RankingArg {
+    /// The score times the probability that an unknown friction coefficient (uniform over
+    /// 0.2–1.0) holds the pair, from the angle between the closing line and the contact normals.
+    FrictionMargin,
+    /// The scorer's probability alone (the thesis).
+    Score,
+}
+
+impl From<RankingArg> for Ranking {
+    fn from(r: RankingArg) -> Self {
+        match r {
+            RankingArg::FrictionMargin => Ranking::FrictionMargin,
+            RankingArg::Score => Ranking::Score,
         }
     }
 }

@@ -11,6 +11,7 @@ pub mod output;
 pub mod pairing;
 pub mod pipeline;
 pub mod pose;
+pub mod ranking;
 pub mod sampling;
 pub mod views;
 

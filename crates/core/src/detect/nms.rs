@@ -11,15 +11,18 @@ pub struct Candidate {
     pub j: usize,
     /// Grasp probability (higher is better).
     pub score: f32,
+    /// The key NMS orders by ([`super::ranking`]): the score, or the score weighted by the
+    /// chance that friction holds the pair.
+    pub rank: f32,
 }
 
-/// Keeps the best candidates; a later `(i, j)` is suppressed by a kept `(p, q)` when it is the
+/// Keeps the best candidates (by `rank`); a later `(i, j)` is suppressed by a kept `(p, q)` when it is the
 /// same pair in either order, or when both contacts overlap in either pairing, overlap meaning
 /// `‖ci − cp‖ < β (ri + rp)`. Candidates sharing only one contact survive. Returns the kept
 /// candidates, best first (ties broken by input order).
 pub fn suppress(cands: &[Candidate], centres: &[P3], radii: &[f32], beta: f32) -> Vec<Candidate> {
     let mut order: Vec<usize> = (0..cands.len()).collect();
-    order.sort_by(|&a, &b| cands[b].score.total_cmp(&cands[a].score).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| cands[b].rank.total_cmp(&cands[a].rank).then(a.cmp(&b)));
     let overlap =
         |a: usize, b: usize| norm(sub(centres[a], centres[b])) < beta * (radii[a] + radii[b]);
     let mut kept: Vec<Candidate> = Vec::new();
@@ -77,7 +80,12 @@ mod tests {
         (c, vec![0.01; 5])
     }
     fn cand(i: usize, j: usize, score: f32) -> Candidate {
-        Candidate { i, j, score }
+        Candidate {
+            i,
+            j,
+            score,
+            rank: score,
+        }
     }
 
     #[test]

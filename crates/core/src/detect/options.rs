@@ -5,6 +5,7 @@ use super::extract::ExtractMode;
 use super::gripper::Gripper;
 use super::pairing::Pairing;
 use super::pipeline::{detect, DetectConfig, Detection, Preprocess};
+use super::ranking::Ranking;
 use super::sampling::Sampling;
 use super::views::Views;
 use crate::cloud::PointCloud;
@@ -31,6 +32,8 @@ pub struct DetectOptions {
     pub pairing: Pairing,
     /// With all-samples pairing: every ordered pair, not only those the gripper spans.
     pub all_pairs: bool,
+    /// Order of the graspable candidates: by score, or by score times the chance that friction holds.
+    pub ranking: Ranking,
     /// Voxel size for down-sampling (mm; 0 disables).
     pub voxel_mm: f32,
     /// Skip statistical outlier removal.
@@ -57,6 +60,7 @@ impl Default for DetectOptions {
             top: 10,
             pairing: Pairing::Both,
             all_pairs: false,
+            ranking: Ranking::FrictionMargin,
             voxel_mm: 1.0,
             keep_outliers: false,
             crop: None,
@@ -130,6 +134,7 @@ impl DetectOptions {
             top_k: self.top,
             pairing: self.pairing,
             all_pairs: self.all_pairs,
+            ranking: self.ranking,
             views: self.views,
             completion: self.completion,
             ..Default::default()
@@ -176,6 +181,15 @@ pub mod parse {
         }
     }
 
+    /// `friction-margin` or `score`.
+    pub fn ranking(s: &str) -> Result<Ranking> {
+        match s {
+            "friction-margin" => Ok(Ranking::FrictionMargin),
+            "score" => Ok(Ranking::Score),
+            _ => Err(unknown("ranking", s, "friction-margin, score")),
+        }
+    }
+
     /// `extent` or `nearest`.
     pub fn patch_mode(s: &str) -> Result<ExtractMode> {
         match s {
@@ -199,6 +213,7 @@ mod tests {
         assert_eq!(c.preprocess.voxel, d.preprocess.voxel);
         assert_eq!(c.preprocess.outliers, d.preprocess.outliers);
         assert_eq!(c.pairing, d.pairing);
+        assert_eq!(c.ranking, d.ranking);
     }
 
     #[test]

@@ -6,6 +6,7 @@ use super::obstacles::{unobserved_fraction, Obstacles};
 use super::occlusion::{cloud_spacing, Occlusion};
 use super::pairing::{closing_line_partners, Pairing};
 use super::pose::{grasp_pose_with, GraspPose};
+use super::ranking::{rank, Ranking};
 use super::sampling::{sample_centres, Sampling};
 use super::views::{self, Mode, SingleView, SingleViewSummary, Views};
 use crate::cloud::index::CloudIndex;
@@ -106,6 +107,8 @@ pub struct DetectConfig {
     /// pairs are always within the gripper's range.)
     pub all_pairs: bool,
     pub approach_steps: usize,
+    /// The order of the graspable candidates through NMS and the pose search.
+    pub ranking: Ranking,
     /// One view (completion of the hidden side) or several ([`views`]).
     pub views: Views,
     /// On the single-view path: hypothesise the hidden side (else observed surface only).
@@ -127,6 +130,7 @@ impl Default for DetectConfig {
             pairing: Pairing::default(),
             all_pairs: false,
             approach_steps: 24,
+            ranking: Ranking::default(),
             views: Views::Auto,
             completion: true,
         }
@@ -414,7 +418,19 @@ pub fn detect(
         .iter()
         .zip(&scores)
         .filter(|(_, &s)| s > cfg.threshold)
-        .map(|(&(i, j), &score)| Candidate { i, j, score })
+        .map(|(&(i, j), &score)| Candidate {
+            i,
+            j,
+            score,
+            rank: rank(
+                cfg.ranking,
+                score,
+                [
+                    (centres[i], patches[i].plane_normal()),
+                    (centres[j], patches[j].plane_normal()),
+                ],
+            ),
+        })
         .collect();
     stats.pairs_graspable = graspable.len();
     let kept = suppress(&graspable, &centres, &radii, cfg.beta);

@@ -3,6 +3,7 @@
 use super::protocol::ProtocolConfig;
 use crate::detect::gripper::Gripper;
 use crate::detect::pairing::Pairing;
+use crate::detect::ranking::Ranking;
 use crate::sensing::SensorSetup;
 
 fn pairing_note(p: Pairing) -> &'static str {
@@ -10,6 +11,13 @@ fn pairing_note(p: Pairing) -> &'static str {
         Pairing::ClosingLine => "pairs `closing-line`: each contact with the surfaces its closing line (inward patch normal; 2.5 mm cylinder widening into a 19.3° cone, the training labels' friction cone) crosses within the gripper's opening whose normal opposes it within 45°, a patch cut at each",
         Pairing::AllSamples => "pairs `all-samples`: all ordered pairs of the sampled contacts within the gripper's opening scored (the thesis)",
         Pairing::Both => "pairs `both`: the ordered pairs of the sampled contacts within the gripper's opening (the thesis) and each contact with its closing-line partners (inward patch normal; 2.5 mm cylinder widening into a 19.3° cone; partner normal opposing within 45°)",
+    }
+}
+
+fn ranking_note(r: Ranking) -> &'static str {
+    match r {
+        Ranking::Score => "by score (the thesis)",
+        Ranking::FrictionMargin => "by score × the probability that friction holds them (μ uniform over 0.2–1.0, from the angle between the closing line and the patch normals; `detect/ranking.rs`)",
     }
 }
 
@@ -23,10 +31,10 @@ pub fn protocol_notes(
     let n = &sensor.noise;
     vec![
         format!(
-            "Protocol per cloud: {} contact centres (farthest-point sampling), a 20 mm Extent patch at each, {}, threshold {}, NMS (METHOD §5, β = 0.5), top {} collision-free grasps for gripper `{}` ({:.0}–{:.0} mm), the jaws opened to clear every cloud point under the pads (+ 3 mm).",
-            cfg.detect.samples, pairing_note(cfg.detect.pairing), cfg.detect.threshold, cfg.detect.top_k, gripper.name, gripper.min_opening_m * 1e3, gripper.max_opening_m * 1e3
+            "Protocol per cloud: {} contact centres (farthest-point sampling), a 20 mm Extent patch at each, {}, threshold {}, candidates ordered {}, NMS (METHOD §5, β = 0.5, radius side/√π), top {} collision-free grasps for gripper `{}` ({:.0}–{:.0} mm), the jaws opened to clear every cloud point under the pads (+ 3 mm).",
+            cfg.detect.samples, pairing_note(cfg.detect.pairing), cfg.detect.threshold, ranking_note(cfg.detect.ranking), cfg.detect.top_k, gripper.name, gripper.min_opening_m * 1e3, gripper.max_opening_m * 1e3
         ),
-        format!("Clouds: `mesh` = {mesh_points} area-uniform mesh samples with the mesh's outward normals; `rendered` = two opposing ray-cast depth views ({}×{}, f = {} px, {:.2} m away, 15° up), noise σ(z) = {:.1} mm + {:.1} mm/m²·z², dropout beyond {}° incidence, {} mm quantisation, fused in the mesh frame; its normals are estimated by `detect` (PCA, k = 30) and oriented toward the viewpoints.",
+        format!("Clouds: `mesh` = {mesh_points} area-uniform mesh samples with the mesh's outward normals; `rendered` = two opposing ray-cast depth views ({}×{}, f = {} px, {:.2} m away, 15° up), noise σ(z) = {:.1} mm + {:.1} mm/m²·z², dropout beyond {}° incidence, {} mm quantisation, fused in the mesh frame; its normals are estimated by `detect` (PCA, k = 30) and oriented toward the view that measured each point (`cloud/view_depth.rs`).",
             sensor.width, sensor.height, sensor.fx, sensor.distance, n.sigma * 1e3, n.sigma_quadratic * 1e3, n.grazing_dropout_deg, n.quantisation.map_or(0.0, |q| q * 1e3)),
         "Collision at detection: the gripper's three boxes (fingers, palm) may hold at most 3 cloud points and, on the rendered clouds (two viewpoints), at most 3 of their face samples may lie where every view saw only the back of observed surface (unseen space is treated as occupied, `detect/occlusion.rs`); the antipodal baseline uses the same rule.".into(),
         "Both clouds go through `detect`'s preprocessing (1 mm voxels, statistical outlier removal).".into(),

@@ -18,6 +18,8 @@ pub struct Params {
     pub threshold: Option<f32>,
     pub top: Option<usize>,
     pub pairing: Option<String>,
+    /// `friction-margin` or `score`.
+    pub ranking: Option<String>,
     pub sampling: Option<String>,
     pub patch_mode: Option<String>,
     pub all_pairs: Option<bool>,
@@ -90,6 +92,10 @@ impl Params {
                 None => d.pairing,
             },
             all_pairs: self.all_pairs.unwrap_or(d.all_pairs),
+            ranking: match &self.ranking {
+                Some(s) => parse::ranking(s).map_err(bad)?,
+                None => d.ranking,
+            },
             voxel_mm: self.voxel_mm.unwrap_or(d.voxel_mm),
             keep_outliers: self.keep_outliers.unwrap_or(d.keep_outliers),
             crop,
