@@ -25,15 +25,30 @@ pub fn suppress(cands: &[Candidate], centres: &[P3], radii: &[f32], beta: f32) -
     order.sort_by(|&a, &b| cands[b].rank.total_cmp(&cands[a].rank).then(a.cmp(&b)));
     let overlap =
         |a: usize, b: usize| norm(sub(centres[a], centres[b])) < beta * (radii[a] + radii[b]);
+    // A suppressor has a contact overlapping the candidate's first one (a contact overlaps
+    // itself), so only the kept candidates at the patches overlapping it need a look: the
+    // patches' overlaps once, and the kept candidates listed by their contacts.
+    let n = centres.len();
+    let near: Vec<Vec<usize>> = (0..n)
+        .map(|a| (0..n).filter(|&b| overlap(a, b)).collect())
+        .collect();
+    let mut at_contact: Vec<Vec<usize>> = vec![Vec::new(); n];
     let mut kept: Vec<Candidate> = Vec::new();
     for &k in &order {
         let c = cands[k];
-        let suppressed = kept.iter().any(|m| {
-            let same = (c.i == m.i && c.j == m.j) || (c.i == m.j && c.j == m.i);
-            same || (overlap(c.i, m.i) && overlap(c.j, m.j))
-                || (overlap(c.i, m.j) && overlap(c.j, m.i))
+        let suppressed = near[c.i].iter().any(|&q| {
+            at_contact[q].iter().any(|&m| {
+                let m = kept[m];
+                let same = (c.i == m.i && c.j == m.j) || (c.i == m.j && c.j == m.i);
+                same || (overlap(c.i, m.i) && overlap(c.j, m.j))
+                    || (overlap(c.i, m.j) && overlap(c.j, m.i))
+            })
         });
         if !suppressed {
+            at_contact[c.i].push(kept.len());
+            if c.j != c.i {
+                at_contact[c.j].push(kept.len());
+            }
             kept.push(c);
         }
     }
@@ -165,5 +180,41 @@ mod tests {
             let t = patch_radii(ExtractMode::Nearest, &spec, &index, &pts, &idx, 1024);
             assert!(t[0] > 0.017 && t[0] > 15.0 * step, "{step}: {}", t[0]);
         }
+    }
+
+    #[test]
+    fn the_contact_lists_give_the_same_survivors_as_comparing_with_every_kept_one() {
+        // 60 contacts on a 10 cm line, every ordered pair with a pseudo-random score.
+        let centres: Vec<P3> = (0..60).map(|k| [k as f32 * 0.0017, 0.0, 0.0]).collect();
+        let radii = vec![0.0113; 60];
+        let mut cands = Vec::new();
+        for i in 0..60 {
+            for j in 0..60 {
+                if i != j {
+                    let score = ((i * 7919 + j * 104_729) % 1000) as f32 / 1000.0;
+                    cands.push(cand(i, j, score));
+                }
+            }
+        }
+        let kept = suppress(&cands, &centres, &radii, 0.5);
+        // The plain definition: each candidate against every kept one.
+        let mut order: Vec<usize> = (0..cands.len()).collect();
+        order.sort_by(|&a, &b| cands[b].rank.total_cmp(&cands[a].rank).then(a.cmp(&b)));
+        let ov =
+            |a: usize, b: usize| norm(sub(centres[a], centres[b])) < 0.5 * (radii[a] + radii[b]);
+        let mut plain: Vec<Candidate> = Vec::new();
+        for k in order {
+            let c = cands[k];
+            if !plain.iter().any(|m| {
+                (c.i == m.i && c.j == m.j)
+                    || (c.i == m.j && c.j == m.i)
+                    || (ov(c.i, m.i) && ov(c.j, m.j))
+                    || (ov(c.i, m.j) && ov(c.j, m.i))
+            }) {
+                plain.push(c);
+            }
+        }
+        assert!(kept.len() > 20);
+        assert_eq!(kept, plain);
     }
 }

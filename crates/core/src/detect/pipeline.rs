@@ -387,6 +387,8 @@ pub fn detect(
         pairs.retain(|&(i, j)| origin[i].0 == origin[j].0);
     }
     let radii = patch_radii(cfg.extract, spec, &index, &c.points, &idx, cfg.radius_k);
+    // Each patch's plane normal (a PCA of its grid) once: ranking and the grasps use it per pair.
+    let plane_normals: Vec<P3> = patches.par_iter().map(|p| p.plane_normal()).collect();
     clock.lap("pairing");
 
     stats.pairs_scored = pairs.len();
@@ -426,8 +428,8 @@ pub fn detect(
                 cfg.ranking,
                 score,
                 [
-                    (centres[i], patches[i].plane_normal()),
-                    (centres[j], patches[j].plane_normal()),
+                    (centres[i], plane_normals[i]),
+                    (centres[j], plane_normals[j]),
                 ],
             ),
         })
@@ -439,7 +441,7 @@ pub fn detect(
 
     let centroid = mean(c.points.iter().copied());
     let occlusion = Occlusion::new(&c, cloud_spacing(&c.points, &index, cfg.preprocess.voxel));
-    let normal_of = |k: usize| patches[k].plane_normal();
+    let normal_of = |k: usize| plane_normals[k];
     let mut grasps = Vec::new();
     for cand in &kept {
         if grasps.len() >= cfg.top_k {
