@@ -12,7 +12,8 @@ import numpy as np
 class Grasps:
     """K grasps, best first, in the input's frame (metres).
 
-    ``scores (K,)`` grasp probabilities; ``poses (K,4,4)`` gripper frames (columns: approach x,
+    ``scores (K,)`` grasp probabilities (times the chance that friction holds, with the default
+    ``ranking``: the README's output schema); ``poses (K,4,4)`` gripper frames (columns: approach x,
     closing axis y from contact 1 to contact 2, z = x cross y; translation midway between the
     jaws); ``widths (K,)`` jaw openings; ``contacts (K,2,3)`` the pair the scorer judged;
     ``approach (K,3)``; ``stats`` the pipeline's counts and per-stage timings.

@@ -49,7 +49,7 @@ impl<'a> GraspReport<'a> {
             schema: SCHEMA,
             frame,
             units: "metres",
-            score: "grasp probability in [0, 1]: higher is better (the thesis' internal label 0 = graspable is mapped)",
+            score: "in [0, 1], higher is better, grasps sorted by it: the scorer's grasp probability (the thesis' internal label 0 = graspable is mapped), times, with --ranking friction-margin (the default), the probability that an unknown friction coefficient (uniform over 0.2–1.0) holds the contacts",
             rotation_convention: "3x3 row-major; columns are the approach direction (x), the closing axis from contact 1 to contact 2 (y) and x × y (z)",
             quaternion_order: "x y z w",
             inputs,

@@ -484,8 +484,11 @@ pub fn detect(
             let risk = single
                 .as_ref()
                 .map(|sv| unobserved_fraction(&p, gripper, &sv.image, sv.tol));
+            // The grasp's score is the key it was ranked by (with the friction-margin ranking, the
+            // network's probability times the chance that friction holds), so "best first" and
+            // "by score" stay the same order for every consumer.
             let mut g = Grasp::new(
-                cand.score,
+                cand.rank,
                 p,
                 [c1, c2],
                 [normal_of(cand.i), normal_of(cand.j)],
