@@ -16,21 +16,21 @@ pub struct Candidate {
     pub rank: f32,
 }
 
-/// Keeps the best candidates (by `rank`); a later `(i, j)` is suppressed by a kept `(p, q)` when it is the
-/// same pair in either order, or when both contacts overlap in either pairing, overlap meaning
-/// `‖ci − cp‖ < β (ri + rp)`. Candidates sharing only one contact survive. Returns the kept
+/// Keeps the best candidates (by `rank`); a later `(i, j)` is suppressed by a kept `(p, q)` when
+/// it is the same pair in either order, or when both contacts overlap in either pairing, overlap
+/// meaning `‖ci − cp‖ < β (ri + rp)`. Candidates sharing only one contact survive. Returns the kept
 /// candidates, best first (ties broken by input order).
 pub fn suppress(cands: &[Candidate], centres: &[P3], radii: &[f32], beta: f32) -> Vec<Candidate> {
     let mut order: Vec<usize> = (0..cands.len()).collect();
     order.sort_by(|&a, &b| cands[b].rank.total_cmp(&cands[a].rank).then(a.cmp(&b)));
     let overlap =
         |a: usize, b: usize| norm(sub(centres[a], centres[b])) < beta * (radii[a] + radii[b]);
-    // A suppressor has a contact overlapping the candidate's first one (a contact overlaps
-    // itself), so only the kept candidates at the patches overlapping it need a look: the
-    // patches' overlaps once, and the kept candidates listed by their contacts.
+    // A suppressor has a contact at or overlapping the candidate's first one, so only the kept
+    // candidates at those patches need a look: the patches' overlaps once, and the kept
+    // candidates listed by their contacts.
     let n = centres.len();
     let near: Vec<Vec<usize>> = (0..n)
-        .map(|a| (0..n).filter(|&b| overlap(a, b)).collect())
+        .map(|a| (0..n).filter(|&b| b == a || overlap(a, b)).collect())
         .collect();
     let mut at_contact: Vec<Vec<usize>> = vec![Vec::new(); n];
     let mut kept: Vec<Candidate> = Vec::new();

@@ -230,8 +230,8 @@ mod tests {
         let g = Gripper::load("piper").unwrap();
         let none: Vec<P3> = vec![[1.0, 1.0, 1.0]];
         let idx = CloudIndex::new(&none);
-        // The camera also saw a 16 cm plate at z = 0.2: the palm under it (30–60 mm above the
-        // fingers' back) sits in space the camera could not look into.
+        // The camera also saw a 16 cm plate at z = 0.2: the palm under it (z = 60–90 mm, behind
+        // the fingers' back) sits in space the camera could not look into.
         let plate: Vec<P3> = (0..80 * 80)
             .map(|k| {
                 [
