@@ -124,7 +124,8 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
            samples: int = 200, scorer: str = "model", model: str = "mechanics",
            weights: Union[str, os.PathLike, None] = None, seed: int = 0,
            threshold: float = 0.5, top: int = 10, pairing: str = "both",
-           sampling: str = "fps", patch_mode: str = "extent", all_pairs: bool = False,
+           ranking: str = "friction-margin", sampling: str = "fps",
+           patch_mode: str = "extent", all_pairs: bool = False,
            voxel_mm: float = 1.0, keep_outliers: bool = False,
            crop: Optional[Sequence[float]] = None, remove_plane_mm: Optional[float] = None,
            frame: str = "input") -> Grasps:
@@ -136,7 +137,8 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
     approach. The keywords are ``detect``'s flags (same defaults): ``gripper`` a preset
     (``"piper"``, ``"franka"``, ``"robotiq-2f85"``), a TOML path, a dict of its keys or a
     :class:`Gripper`; ``scorer`` ``"model"`` or ``"analytic"``; ``model`` ``"mechanics"`` or
-    ``"thesis"``; the preprocessing ``voxel_mm``, ``keep_outliers``, ``crop`` (x0, y0, z0, x1,
+    ``"thesis"``; ``ranking`` ``"friction-margin"`` (scores weighted by the chance that
+    friction holds) or ``"score"``; the preprocessing ``voxel_mm``, ``keep_outliers``, ``crop`` (x0, y0, z0, x1,
     y1, z1 in metres) and ``remove_plane_mm``. Raises ``ValueError`` for a bad array (shape,
     dtype, NaN/inf, empty) or option, ``OSError`` for an unreadable gripper or weights file.
     """
@@ -155,7 +157,7 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
     doc, rows = _native.detect(
         pts, nrm, vps, _gripper(gripper), scorer=scorer, model=model,
         weights=None if weights is None else os.fspath(weights), samples=samples, seed=seed,
-        threshold=threshold, top=top, pairing=pairing, sampling=sampling,
+        threshold=threshold, top=top, pairing=pairing, ranking=ranking, sampling=sampling,
         patch_mode=patch_mode, all_pairs=all_pairs, voxel_mm=voxel_mm,
         keep_outliers=keep_outliers, crop=crop, remove_plane_mm=remove_plane_mm, frame=frame,
         inputs=[name if isinstance(name, str) else "<array>"])

@@ -69,7 +69,7 @@ impl Scorer {
 /// Runs detection; returns the JSON document (`detect --out`'s schema) and the `K×17`
 /// GraspGroup rows as float32 bytes.
 #[pyfunction]
-#[pyo3(signature = (points, normals, viewpoints, gripper, *, scorer, model, weights, samples, seed, threshold, top, pairing, sampling, patch_mode, all_pairs, voxel_mm, keep_outliers, crop, remove_plane_mm, frame, inputs))]
+#[pyo3(signature = (points, normals, viewpoints, gripper, *, scorer, model, weights, samples, seed, threshold, top, pairing, ranking, sampling, patch_mode, all_pairs, voxel_mm, keep_outliers, crop, remove_plane_mm, frame, inputs))]
 #[allow(clippy::too_many_arguments)] // one argument per keyword of `rcvgrasp.detect`
 pub fn detect(
     py: Python<'_>,
@@ -85,6 +85,7 @@ pub fn detect(
     threshold: f32,
     top: usize,
     pairing: &str,
+    ranking: &str,
     sampling: &str,
     patch_mode: &str,
     all_pairs: bool,
@@ -103,6 +104,7 @@ pub fn detect(
         threshold,
         top,
         pairing: parse::pairing(pairing).map_err(errors::core)?,
+        ranking: parse::ranking(ranking).map_err(errors::core)?,
         all_pairs,
         voxel_mm,
         keep_outliers,

@@ -75,6 +75,12 @@ def test_graspgroup_round_trip(demo):
     assert np.all(np.diff(g.scores) <= 0), "best first"
 
 
+def test_ranking_by_score_alone_reports_the_network_probability(demo):
+    g = rcvgrasp.detect(demo, ranking="score")
+    assert len(g) == 10 and np.all(np.diff(g.scores) <= 0), "best first"
+    assert np.all(g.scores > 0.5), "above the threshold: the scorer's probability itself"
+
+
 def test_indexing(demo):
     g = rcvgrasp.detect(demo, top=5)
     assert len(g) == 5

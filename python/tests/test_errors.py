@@ -57,6 +57,7 @@ def test_bad_normals_and_viewpoints():
         ({"crop": [0, 0, 0, 1, 1]}, "crop needs 6 numbers"),
         ({"crop": [1, 0, 0, 0, 1, 1]}, "crop needs x0<x1"),
         ({"pairing": "any"}, "unknown pairing `any`"),
+        ({"ranking": "best"}, "unknown ranking `best`"),
         ({"sampling": "grid"}, "unknown sampling"),
         ({"patch_mode": "big"}, "unknown patch_mode"),
         ({"scorer": "oracle"}, "unknown scorer"),
