@@ -9,7 +9,8 @@
 //! the patches' planes), the pair slips unless `μ ≥ tan θ`; under a uniform prior for μ over
 //! household pad/object pairs, [`MU_PRIOR`] (0.2 for smooth plastic on metal pads to 1.0 for rubber
 //! pads), that probability is `(μ_hi − tan θ) / (μ_hi − μ_lo)`, clamped to [0, 1]: 1 up to 11°,
-//! 0.63 at 26° (tan = 0.5). The score reported with each grasp stays the network's.
+//! 0.63 at 26° (tan = 0.5). Each grasp reports the key it was ranked by as its score, so the
+//! output's order and its scores agree.
 use crate::geometry::{dot, normalize, sub, P3};
 
 /// How candidates are ordered.
