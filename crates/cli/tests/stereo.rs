@@ -20,6 +20,22 @@ fn args(v: &[&str]) -> Vec<String> {
     v.iter().map(|x| x.to_string()).collect()
 }
 
+/// `stereo reconstruct LEFT RIGHT --rig RIG --out OUT`, then `extra`.
+fn reconstruct(l: &Path, r: &Path, rig: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
+    let mut a = args(&[
+        "stereo",
+        "reconstruct",
+        &p(l),
+        &p(r),
+        "--rig",
+        &p(rig),
+        "--out",
+        &p(out),
+    ]);
+    a.extend(args(extra));
+    a
+}
+
 /// exit ≠ 0, no panic, every `expect` in stderr, and none of `outputs` written.
 fn refused(a: &[String], expect: &[&str], outputs: &[&Path]) {
     let out = run(a);
@@ -88,20 +104,13 @@ fn plane_reconstructs_at_its_depth() {
     let rig = rig(d.path(), 320, 240);
     let out = d.path().join("c.ply");
     let disp = d.path().join("d.png");
-    let o = run(&args(&[
-        "stereo",
-        "reconstruct",
-        &p(&l),
-        &p(&r),
-        "--rig",
-        &p(&rig),
-        "--out",
-        &p(&out),
-        "--disparity",
-        &p(&disp),
-        "--num-disparities",
-        "64",
-    ]));
+    let o = run(&reconstruct(
+        &l,
+        &r,
+        &rig,
+        &out,
+        &["--disparity", &p(&disp), "--num-disparities", "64"],
+    ));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&out).unwrap();
     let z: Vec<f32> = text
@@ -134,16 +143,7 @@ fn images_of_different_sizes_are_refused() {
     let rig = rig(d.path(), 320, 240);
     let out = d.path().join("c.ply");
     refused(
-        &args(&[
-            "stereo",
-            "reconstruct",
-            &p(&l),
-            &p(&r),
-            "--rig",
-            &p(&rig),
-            "--out",
-            &p(&out),
-        ]),
+        &reconstruct(&l, &r, &rig, &out, &[]),
         &["small.png", "300×240", "320×240", "one size"],
         &[&out],
     );
@@ -156,16 +156,7 @@ fn rig_for_another_resolution_is_refused() {
     let rig = rig(d.path(), 640, 480);
     let out = d.path().join("c.ply");
     refused(
-        &args(&[
-            "stereo",
-            "reconstruct",
-            &p(&l),
-            &p(&r),
-            "--rig",
-            &p(&rig),
-            "--out",
-            &p(&out),
-        ]),
+        &reconstruct(&l, &r, &rig, &out, &[]),
         &["l.png", "320×240", "rig640x480.toml", "640×480"],
         &[&out],
     );
@@ -243,18 +234,7 @@ fn disparity_without_valid_pixel_is_refused() {
     let out = d.path().join("c.ply");
     let disp = d.path().join("d.png");
     refused(
-        &args(&[
-            "stereo",
-            "reconstruct",
-            &p(&l),
-            &p(&r),
-            "--rig",
-            &p(&rig),
-            "--out",
-            &p(&out),
-            "--disparity",
-            &p(&disp),
-        ]),
+        &reconstruct(&l, &r, &rig, &out, &["--disparity", &p(&disp)]),
         &["flat_l.png", "no valid pixel"],
         &[&out, &disp],
     );

@@ -528,16 +528,8 @@ mod tests {
     fn fused_normals_face_the_view_that_measured_them_not_the_nearest() {
         // A 60 mm cube's −x and +x faces, seen by a camera 0.2 m to the −x side and one 1 m to
         // the +x side: every point is nearer the first, but the +x face only the second can see.
-        let mut points = Vec::new();
-        for i in 0..=60 {
-            for j in 0..=60 {
-                let (y, z) = (-0.03 + i as f32 * 0.001, -0.03 + j as f32 * 0.001);
-                points.push([-0.03, y, z]);
-                points.push([0.03, y, z]);
-            }
-        }
         let mut c = PointCloud {
-            points,
+            points: crate::cloud::view_depth::cube_faces_along_x(),
             normals: None,
             viewpoints: vec![[-0.2, 0.0, 0.0], [1.0, 0.0, 0.0]],
         };

@@ -80,3 +80,18 @@ pub fn cloud_spacing(points: &[P3], index: &CloudIndex, voxel: Option<f32>) -> f
     d.sort_by(f32::total_cmp);
     d[d.len() / 2]
 }
+
+/// Test scene: the −x and +x faces of a 60 mm cube at the origin, 1 mm apart (what two views
+/// along ±x see of it).
+#[cfg(test)]
+pub(crate) fn cube_faces_along_x() -> Vec<P3> {
+    let mut points = Vec::new();
+    for i in 0..=60 {
+        for j in 0..=60 {
+            let (y, z) = (-0.03 + i as f32 * 0.001, -0.03 + j as f32 * 0.001);
+            points.push([-0.03, y, z]);
+            points.push([0.03, y, z]);
+        }
+    }
+    points
+}

@@ -112,16 +112,8 @@ mod tests {
 
     /// A 60 mm cube's faces that two views along ±x see (the ±x faces only), 1 mm apart.
     fn seen_faces() -> PointCloud {
-        let mut points = Vec::new();
-        for i in 0..=60 {
-            for j in 0..=60 {
-                let (y, z) = (-0.03 + i as f32 * 0.001, -0.03 + j as f32 * 0.001);
-                points.push([-0.03, y, z]);
-                points.push([0.03, y, z]);
-            }
-        }
         PointCloud {
-            points,
+            points: crate::cloud::view_depth::cube_faces_along_x(),
             normals: None,
             viewpoints: vec![[-0.5, 0.0, 0.0], [0.5, 0.0, 0.0]],
         }

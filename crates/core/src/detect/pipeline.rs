@@ -448,11 +448,9 @@ pub fn detect(
             break;
         }
         stats.poses_tried += 1;
-        // A hypothesised contact gets the spare opening (`place_fingers`).
-        let wide = match &single {
-            Some(_) => [origin[cand.i].1, origin[cand.j].1],
-            None => [false; 2],
-        };
+        // A hypothesised contact gets the spare opening (`place_fingers`); off single views
+        // nothing is hypothesised.
+        let wide = [origin[cand.i].1, origin[cand.j].1];
         let (c1, c2) = (centres[cand.i], centres[cand.j]);
         let preferred = preferred_approach(&c, scale(add(c1, c2), 0.5), centroid, had_normals);
         let obstacles = single.as_ref().map(|sv| Obstacles {

@@ -203,6 +203,26 @@ fn gripper_without_force_limit_is_refused() {
     );
 }
 
+/// A probe's knob `k` from the environment, `d` when unset.
+fn probe_env(k: &str, d: f32) -> f32 {
+    std::env::var(k).map_or(d, |v| v.parse().unwrap())
+}
+
+/// The probes' solver settings, each overridable from the environment: `RES` (decomposition
+/// resolution, 0 = the mesh itself), `HZ` (step rate), `ITER` (substeps), `PGS` (passes).
+fn probe_config() -> SimConfig {
+    SimConfig {
+        object_shape: match probe_env("RES", 64.0) as u32 {
+            0 => ObjectShape::Mesh,
+            resolution => ObjectShape::ConvexParts { resolution },
+        },
+        dt_s: 1.0 / probe_env("HZ", 240.0),
+        solver_iterations: probe_env("ITER", 1.0) as usize,
+        pgs_iterations: probe_env("PGS", 16.0) as usize,
+        ..SimConfig::default()
+    }
+}
+
 /// ACRONYM's grasps are collision-free with the real Panda hand, and our boxes lie inside its
 /// collision mesh: none may start in collision. Also a probe: prints the outcomes of the first
 /// grasps under the settings in the environment (`HZ`, `LU`, `RES`, `N`; `--nocapture`).
@@ -213,25 +233,17 @@ fn acronym_probe() {
     let h5 = dir.join("Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5");
     let a = crate::datasets::load_acronym_h5(&h5).unwrap();
     let mesh = a.load_mesh(&a.mesh_path(&h5, None).unwrap()).unwrap();
-    let env = |k: &str, d: f32| std::env::var(k).map_or(d, |v| v.parse().unwrap());
     let cfg = SimConfig {
         friction: 1.0,
         density_kg_m3: 150.0,
-        length_unit_m: env("LU", 0.1),
-        object_shape: match env("RES", 64.0) as u32 {
-            0 => ObjectShape::Mesh,
-            resolution => ObjectShape::ConvexParts { resolution },
-        },
-        dt_s: 1.0 / env("HZ", 240.0),
-        solver_iterations: env("ITER", 1.0) as usize,
-        pgs_iterations: env("PGS", 16.0) as usize,
-        ..SimConfig::default()
+        length_unit_m: probe_env("LU", 0.1),
+        ..probe_config()
     };
     let g = Gripper::load("franka").unwrap();
     let act = Actuation::from_gripper(&g, Path::new("franka")).unwrap();
     let object = SimObject::with_shape(&mesh, cfg.density_kg_m3, cfg.object_shape).unwrap();
     let index = MeshIndex::new(&mesh).unwrap();
-    let n = env("N", 100.0) as usize;
+    let n = probe_env("N", 100.0) as usize;
     let grasps: Vec<_> = a.transforms[..n]
         .iter()
         .map(super::acronym::acronym_sim_grasp)
@@ -261,18 +273,9 @@ fn acronym_probe() {
 #[ignore = "a probe: run with --nocapture"]
 #[test]
 fn trace_probe() {
-    let env = |k: &str, d: f32| std::env::var(k).map_or(d, |v| v.parse().unwrap());
+    let env = probe_env;
     let obj = std::env::var("OBJ").unwrap_or_else(|_| "box".into());
-    let mut cfg = SimConfig {
-        object_shape: match env("RES", 64.0) as u32 {
-            0 => ObjectShape::Mesh,
-            resolution => ObjectShape::ConvexParts { resolution },
-        },
-        dt_s: 1.0 / env("HZ", 240.0),
-        solver_iterations: env("ITER", 1.0) as usize,
-        pgs_iterations: env("PGS", 16.0) as usize,
-        ..SimConfig::default()
-    };
+    let mut cfg = probe_config();
     let gripper_name = if obj == "cracker" { "piper" } else { "franka" };
     let (mesh, grasp) = match obj.as_str() {
         "cracker" => (cracker_mesh(), cracker_grasp()),

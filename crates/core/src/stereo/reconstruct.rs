@@ -7,6 +7,7 @@ use super::rig_file::Rig;
 use super::sgbm::{disparity, SgbmParams};
 use crate::cloud::PointCloud;
 use crate::error::{CoreError, Result};
+use opencv::core::Mat;
 use opencv::prelude::*;
 use std::path::Path;
 use std::time::Instant;
@@ -69,16 +70,7 @@ pub fn reconstruct(
     let (lr, rr) = Rectifier::new(rig)?.apply(&l, &r)?;
     timings.push(("rectify", t.elapsed().as_secs_f64() * 1e3));
     let t = Instant::now();
-    let disp = disparity(&lr, &rr, &opts.sgbm)?;
-    let map = DisparityMap {
-        width: disp.cols() as usize,
-        height: disp.rows() as usize,
-        raw: disp
-            .data_typed::<i16>()
-            .map_err(on_input("disparity map"))?
-            .to_vec(),
-        invalid: opts.sgbm.invalid_raw(),
-    };
+    let map = disparity_map(&disparity(&lr, &rr, &opts.sgbm)?, &opts.sgbm)?;
     timings.push(("sgbm", t.elapsed().as_secs_f64() * 1e3));
     // Disparity 0 is a point at infinity (the rigs are rectified for zero disparity there).
     if !map.raw.iter().any(|&r| r > map.invalid && r > 0) {
@@ -119,7 +111,11 @@ pub fn disparity_of_rectified(
     sgbm: &SgbmParams,
 ) -> Result<DisparityMap> {
     let (l, r, _) = read_pair(left, right, sgbm.colour)?;
-    let disp = disparity(&l, &r, sgbm)?;
+    disparity_map(&disparity(&l, &r, sgbm)?, sgbm)
+}
+
+/// SGBM's 16-bit fixed-point disparity `Mat`, copied out with the value `sgbm` marks invalid.
+fn disparity_map(disp: &Mat, sgbm: &SgbmParams) -> Result<DisparityMap> {
     Ok(DisparityMap {
         width: disp.cols() as usize,
         height: disp.rows() as usize,

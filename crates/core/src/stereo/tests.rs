@@ -37,12 +37,10 @@ fn ideal_rig_is_what_stereo_rectify_gives() {
     }
 }
 
-#[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
-#[test]
-fn opencv_chessboard_pairs_calibrate() {
+/// OpenCV's sample chessboard pairs (13 of them; pair 10 is not in the set) and their board.
+fn opencv_chessboard() -> (Vec<(PathBuf, PathBuf)>, Board) {
     let dir = data("opencv_chessboard_pairs");
-    let ids = [1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 14];
-    let pairs: Vec<_> = ids
+    let pairs = [1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 14]
         .iter()
         .map(|i| {
             (
@@ -56,6 +54,13 @@ fn opencv_chessboard_pairs_calibrate() {
         rows: 6,
         square_m: 0.025,
     };
+    (pairs, board)
+}
+
+#[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
+#[test]
+fn opencv_chessboard_pairs_calibrate() {
+    let (pairs, board) = opencv_chessboard();
     let c = calibrate(&pairs, &board).unwrap();
     let p = &c.rig.provenance;
     eprintln!(
@@ -79,6 +84,7 @@ fn opencv_chessboard_pairs_calibrate() {
     // Against OpenCV's shipped calibrations of the same images: the stereo one (intrinsics.yml,
     // made with the stereo_calib sample's constrained model: one focal length for both cameras,
     // no tangential distortion) loosely, the free single-camera one (left_intrinsics.yml) tightly.
+    let dir = data("opencv_chessboard_pairs");
     let shipped = |file: &str, key: &str| {
         let fs = opencv::core::FileStorage::new(
             &*dir.join(file).to_string_lossy(),
@@ -133,22 +139,7 @@ fn aloe_disparity_errors() {
 fn register_recovers_the_calibrated_right_camera() {
     // The right camera of the calibrated pair stands in for a second rig's left camera: the
     // board-pose registration must give back the stereo calibration's right → left transform.
-    let dir = data("opencv_chessboard_pairs");
-    let ids = [1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 14];
-    let pairs: Vec<_> = ids
-        .iter()
-        .map(|i| {
-            (
-                dir.join(format!("left{i:02}.jpg")),
-                dir.join(format!("right{i:02}.jpg")),
-            )
-        })
-        .collect();
-    let board = Board {
-        cols: 9,
-        rows: 6,
-        square_m: 0.025,
-    };
+    let (pairs, board) = opencv_chessboard();
     let rig_a = calibrate(&pairs, &board).unwrap().rig;
     let mut rig_b = rig_a.clone();
     rig_b.k1 = rig_a.k2;
