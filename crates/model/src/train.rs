@@ -195,7 +195,7 @@ pub fn train(
 
     let gen = Generator::new(cfg.synth.clone(), cfg.seed)?;
     // Validation uses the labels the run trains on (a mechanics run is not judged by thesis labels).
-    let val_preset = Preset::validation(cfg.synth.labels);
+    let val_preset = Preset::validation(&cfg.synth);
     let val_gen = Generator::new(val_preset.config(), val_preset.seed())?;
     let val = val_gen.samples(0, cfg.val_pairs);
     let val_prep: Vec<Prepared> = val

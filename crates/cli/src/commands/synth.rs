@@ -2,7 +2,7 @@
 use super::{progress_bar, ConstraintArgs};
 use anyhow::{bail, Context};
 use rcvgrasp_core::dataset::write_dataset;
-use rcvgrasp_core::synth::{Generator, Labels, Preset, SynthConfig};
+use rcvgrasp_core::synth::{Generator, Labels, Preset, SensorEffects, SynthConfig};
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
@@ -17,8 +17,8 @@ pub struct Args {
     /// Seed (< 2^32; larger seeds are reserved for the fixed test sets).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// A fixed data set: reference-test, robustness, validation, mechanics-validation or
-    /// mechanics-test.
+    /// A fixed data set: reference-test, robustness, validation, mechanics-validation,
+    /// mechanics-test, sensed-validation or sensed-test.
     #[arg(long)]
     pub preset: Option<String>,
     /// Widen every augmentation range by this factor (1.25 for a robustness-style set).
@@ -31,6 +31,12 @@ pub struct Args {
     /// contact mechanics at μ = 0.35 on real-object surfaces). Presets carry their own.
     #[arg(long, value_enum, conflicts_with = "preset")]
     pub labels: Option<LabelsArg>,
+    /// Patches as a depth sensor sees them: half of them sampled as a cloud, seen by a simulated
+    /// camera (σ(z), grazing dropout, 0.5 mm steps, some with an unobserved border) and cut by the
+    /// detector's extractor; two-view registration offsets; thin walls with rims. Needs
+    /// `--labels mechanics`.
+    #[arg(long, conflicts_with = "preset")]
+    pub sensor: bool,
     #[command(flatten)]
     pub constraints: ConstraintArgs,
 }
@@ -55,7 +61,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let (config, seed, count) = match &a.preset {
         Some(name) => {
             let p = Preset::from_name(name).with_context(|| {
-                format!("unknown preset `{name}` (known: reference-test, robustness, validation, mechanics-validation, mechanics-test)")
+                format!("unknown preset `{name}` (known: reference-test, robustness, validation, mechanics-validation, mechanics-test, sensed-validation, sensed-test)")
             })?;
             (p.config(), p.seed(), p.count())
         }
@@ -67,9 +73,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             if !(a.widen.is_finite() && a.widen > 0.0) {
                 bail!("--widen must be a positive factor, got {}", a.widen);
             }
+            let labels = a.labels.map_or(Labels::Thesis, Labels::from);
+            if a.sensor && labels != Labels::Mechanics {
+                bail!("--sensor needs --labels mechanics");
+            }
             let mut cfg = SynthConfig {
                 constraints: a.constraints.constraints()?,
-                ..SynthConfig::with_labels(a.labels.map_or(Labels::Thesis, Labels::from))
+                sensor: a.sensor.then(SensorEffects::default),
+                ..SynthConfig::with_labels(labels)
             };
             cfg.augment = if a.no_augment {
                 rcvgrasp_core::synth::Augmentations::none()

@@ -3,7 +3,7 @@ use super::synth::LabelsArg;
 #[cfg(feature = "train")]
 use anyhow::Context;
 #[cfg(feature = "train")]
-use rcvgrasp_core::synth::{Labels, SynthConfig};
+use rcvgrasp_core::synth::{Labels, SensorEffects, SynthConfig};
 #[cfg(feature = "train")]
 use rcvgrasp_model::run::{RunFiles, TrainConfig};
 #[cfg(feature = "train")]
@@ -43,6 +43,10 @@ pub struct Args {
     /// config.json wins, and a config without the field (every run before label modes) is thesis.
     #[arg(long, value_enum, default_value = "mechanics")]
     pub labels: LabelsArg,
+    /// Train on sensed patches (see `synth --sensor`), validated on `sensed-validation`. Needs
+    /// mechanics labels; ignored with `--resume`.
+    #[arg(long)]
+    pub sensor: bool,
 }
 
 #[cfg(not(feature = "train"))]
@@ -112,10 +116,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             lr_step_epochs: a.lr_step_epochs,
             val_pairs: a.val_pairs,
             max_minutes: a.max_minutes,
-            synth: SynthConfig::with_labels(Labels::from(a.labels)),
+            synth: SynthConfig {
+                sensor: a.sensor.then(SensorEffects::default),
+                ..SynthConfig::with_labels(Labels::from(a.labels))
+            },
             ..Default::default()
         }
     };
+    if cfg.synth.sensor.is_some() && cfg.synth.labels != Labels::Mechanics {
+        anyhow::bail!("--sensor needs --labels mechanics");
+    }
     let command: Vec<String> = std::env::args().collect();
     let summary = serde_json::json!({ "command": command.join(" ") });
     let mut bar = None;

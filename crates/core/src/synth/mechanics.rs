@@ -33,6 +33,7 @@
 //! silhouette thus get exactly the extrapolated heights a real handle's patch gets, and a handle too
 //! thin for the extractor (radius ≲ 5.5 mm) is redrawn, since detection never scores it.
 use super::kinds::{multi_kinds, random_rotation, rotate_about, SampleKind};
+use super::sensed::{self, SensorEffects};
 use super::surface::Surface;
 use super::{PairTruth, Sample, SynthConfig};
 use crate::cloud::index::CloudIndex;
@@ -41,7 +42,7 @@ use crate::constraints::{PairGeometry, Violations};
 use crate::detect::extract::TRAINING_MIN_COVERAGE;
 use crate::detect::{ExtractMode, PatchExtractor};
 use crate::geometry::{add, any_perpendicular, cross, mean, norm, normalize, scale, sub, P3};
-use crate::patch::{grid_normals, Patch, PatchPair};
+use crate::patch::{grid_normals, Patch, PatchPair, PatchSpec};
 use nalgebra::UnitQuaternion;
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
@@ -214,9 +215,57 @@ fn unstable_shape(rng: &mut impl Rng) -> Shape {
     }
 }
 
+/// What the network sees of a patch: made, or (sensed patches) left to make once the pair's
+/// label, measured on the truth alone, is known to be the one drawn for — cutting is most of a
+/// sensed pair's cost and most draws are redrawn.
+enum Look {
+    Made(Patch),
+    Sensed {
+        camera: sensed::Camera,
+        seen: Vec<(P3, P3)>,
+        normal: P3,
+    },
+}
+
+impl Built {
+    fn split(self) -> (Look, Truth) {
+        let truth = Truth {
+            truth: self.truth,
+            centre: self.centre,
+            normal: self.normal,
+        };
+        (self.look, truth)
+    }
+}
+
+/// A patch's true surface, contact and normal.
+struct Truth {
+    truth: Vec<(P3, P3)>,
+    centre: P3,
+    normal: P3,
+}
+
+impl Look {
+    fn make(
+        self,
+        spec: &PatchSpec,
+        effects: Option<&SensorEffects>,
+        rng: &mut impl Rng,
+    ) -> Option<Patch> {
+        match self {
+            Look::Made(p) => Some(p),
+            Look::Sensed {
+                camera,
+                seen,
+                normal,
+            } => sensed::sensed_patch(spec, effects?, &camera, &seen, normal, rng),
+        }
+    }
+}
+
 /// One built patch: what the network sees, the true surface, the true contact and normal.
 struct Built {
-    patch: Patch,
+    look: Look,
     truth: Vec<(P3, P3)>,
     centre: P3,
     normal: P3,
@@ -227,6 +276,13 @@ fn build_patch(cfg: &SynthConfig, shape: Shape, p: P3, n: P3, rng: &mut impl Rng
     let mut s = Surface::augmented(&cfg.augment, spec, rng);
     if shape != Shape::Plane {
         s.curvature = None;
+    }
+    // No draw without sensor effects: the shipped model's data stream stays as it was.
+    if let Some(effects) = cfg
+        .sensor
+        .filter(|e| shape.via_cloud() || rng.gen::<f32>() < e.fraction)
+    {
+        return sensed_built(spec, &effects, shape, &s, p, n, rng);
     }
     if shape.via_cloud() {
         return cloud_patch(cfg, shape, p, n, s.noise_sigma, rng);
@@ -240,10 +296,45 @@ fn build_patch(cfg: &SynthConfig, shape: Shape, p: P3, n: P3, rng: &mut impl Rng
             .fold([0.0; 3], |a, &k| add(a, normals[k])),
     );
     Some(Built {
-        patch: Patch::from_grid(&noisy, spec, n),
+        look: Look::Made(Patch::from_grid(&noisy, spec, n)),
         truth: clean.into_iter().zip(normals).collect(),
         centre,
         normal,
+    })
+}
+
+/// `shape` under surface `s` sampled as a cloud, seen by a simulated camera (with, for some
+/// patches, an unobserved border) and cut by the detector's extractor ([`sensed`]).
+fn sensed_built(
+    spec: &PatchSpec,
+    effects: &SensorEffects,
+    shape: Shape,
+    s: &Surface,
+    p: P3,
+    n: P3,
+    rng: &mut impl Rng,
+) -> Option<Built> {
+    let camera = effects.camera(p, n, rng);
+    let h = camera.spacing;
+    let reach = 1.5 * spec.side / 2.0 + h;
+    let (e1, e2) = s.frame(n);
+    let truth = if shape.via_cloud() {
+        narrow_samples(shape, p, n, reach, h, rng)
+    } else {
+        let surface = s.height_at(spec);
+        let height = |u: f32, v: f32| surface(u, v) + shape.height(u, v);
+        sensed::height_samples(&height, p, (e1, e2, n), reach, h, rng)
+    };
+    let seen = effects.border(truth.clone(), p, (e1, e2), rng);
+    Some(Built {
+        look: Look::Sensed {
+            camera,
+            seen,
+            normal: n,
+        },
+        normal: truth[0].1,
+        truth,
+        centre: p,
     })
 }
 
@@ -259,6 +350,47 @@ fn cloud_patch(
     let spec = &cfg.spec;
     let h = rng.gen_range(0.0006..=0.0010);
     let reach = 1.5 * spec.side / 2.0 + h;
+    let truth = narrow_samples(shape, p, n, reach, h, rng);
+    let noise = Normal::new(0.0f32, sigma.max(0.0)).expect("σ ≥ 0");
+    let points: Vec<P3> = truth
+        .iter()
+        .map(|(q, nn)| {
+            if sigma > 0.0 {
+                add(*q, scale(*nn, noise.sample(rng)))
+            } else {
+                *q
+            }
+        })
+        .collect();
+    let cloud = PointCloud {
+        points,
+        normals: Some(truth.iter().map(|t| t.1).collect()),
+        viewpoints: vec![],
+    };
+    let index = CloudIndex::new(&cloud.points);
+    let extractor = PatchExtractor {
+        min_coverage: TRAINING_MIN_COVERAGE,
+        ..PatchExtractor::new(*spec, ExtractMode::Extent)
+    };
+    let patch = extractor.extract_oriented(&cloud, &index, 0, n)?;
+    Some(Built {
+        look: Look::Made(patch),
+        truth,
+        centre: p,
+        normal: n,
+    })
+}
+
+/// The true surface of a narrow cylinder or small sphere touching `p` (outward normal `n`) within
+/// `reach` of it, at jittered spacing `h`, with outward normals; the first sample is `p` itself.
+fn narrow_samples(
+    shape: Shape,
+    p: P3,
+    n: P3,
+    reach: f32,
+    h: f32,
+    rng: &mut impl Rng,
+) -> Vec<(P3, P3)> {
     let e1 = any_perpendicular(n);
     let e2 = cross(n, e1);
     let mut truth: Vec<(P3, P3)> = vec![(p, n)];
@@ -303,34 +435,7 @@ fn cloud_patch(
         }
         _ => unreachable!("only narrow cylinders and small spheres go through the extractor"),
     }
-    let noise = Normal::new(0.0f32, sigma.max(0.0)).expect("σ ≥ 0");
-    let points: Vec<P3> = truth
-        .iter()
-        .map(|(q, nn)| {
-            if sigma > 0.0 {
-                add(*q, scale(*nn, noise.sample(rng)))
-            } else {
-                *q
-            }
-        })
-        .collect();
-    let cloud = PointCloud {
-        points,
-        normals: Some(truth.iter().map(|t| t.1).collect()),
-        viewpoints: vec![],
-    };
-    let index = CloudIndex::new(&cloud.points);
-    let extractor = PatchExtractor {
-        min_coverage: TRAINING_MIN_COVERAGE,
-        ..PatchExtractor::new(*spec, ExtractMode::Extent)
-    };
-    let patch = extractor.extract_oriented(&cloud, &index, 0, n)?;
-    Some(Built {
-        patch,
-        truth,
-        centre: p,
-        normal: n,
-    })
+    truth
 }
 
 /// Canonical layout of a mechanics pair.
@@ -415,48 +520,35 @@ pub(super) fn make_pair(cfg: &SynthConfig, kind: SampleKind, rng: &mut impl Rng)
     } else {
         vec![kind]
     };
-    let need = kinds.iter().fold(Violations::NONE, |a, k| a | required(*k));
+    let want = Wanted {
+        kind,
+        need: kinds.iter().fold(Violations::NONE, |a, k| a | required(*k)),
+    };
     let mut last = None;
     for _ in 0..400 {
-        let Some(s) = draw(cfg, kind, &kinds, rng) else {
+        let Some(s) = draw(cfg, kind, &kinds, Some(want), rng) else {
             continue;
         };
-        let v = s.truth.violations;
-        let ok = if kind == SampleKind::Positive {
-            v.is_empty()
-        } else {
-            !v.is_empty() && v.contains(need)
-        };
-        if ok {
+        if want.accepts(s.truth.violations) {
             return s;
         }
         last = Some(s);
     }
-    // Unreachable with the default ranges; kept total so a strange user config cannot hang. The
-    // label stays what was measured.
-    last.expect("at least one complete draw")
+    // Unreachable with the default ranges but for a few multi-kind combinations; kept total so a
+    // strange user config cannot hang. The label stays what was measured: the last complete draw,
+    // or (when sensed draws were all refused early) the next one.
+    last.or_else(|| (0..400).find_map(|_| draw(cfg, kind, &kinds, None, rng)))
+        .expect("at least one complete draw")
 }
 
-fn tilted(base: P3, (angle, azimuth): (f32, f32)) -> P3 {
-    if angle == 0.0 {
-        return base;
-    }
-    let axis = normalize(cross(base, [0.0, azimuth.cos(), azimuth.sin()]));
-    let axis = if norm(axis).is_finite() && norm(axis) > 0.5 {
-        axis
-    } else {
-        any_perpendicular(base)
-    };
-    rotate_about(base, axis, angle)
-}
-
-fn draw(
+/// The two patches of a pair on separate surfaces (or across one cylinder or sphere), and the
+/// layout's contacts.
+fn free_pair(
     cfg: &SynthConfig,
-    kind: SampleKind,
     kinds: &[SampleKind],
+    l: &Layout,
     rng: &mut impl Rng,
-) -> Option<Sample> {
-    let l = layout(cfg, kinds, rng);
+) -> Option<(Built, Built, [P3; 2])> {
     let shape1 = if l.unstable[0] {
         unstable_shape(rng)
     } else {
@@ -502,8 +594,120 @@ fn draw(
     } else {
         (b1, b2)
     };
-    let mut a = build_patch(cfg, shape1, p1, b1, rng)?;
-    let mut b = build_patch(cfg, shape2, p2, b2, rng)?;
+    Some((
+        build_patch(cfg, shape1, p1, b1, rng)?,
+        build_patch(cfg, shape2, p2, b2, rng)?,
+        [p1, p2],
+    ))
+}
+
+/// A thin wall's pair ([`sensed::wall_pair`]): contact 2 across the wall along `+x`, the faces
+/// normal to the first tilted normal (antiparallel), `kind`'s separation or a wall's.
+fn wall_built(
+    cfg: &SynthConfig,
+    effects: &SensorEffects,
+    kind: SampleKind,
+    l: &Layout,
+    rng: &mut impl Rng,
+) -> Option<(Built, Built, [P3; 2])> {
+    let separation = if kind == SampleKind::TooClose {
+        l.separation
+    } else {
+        log_uniform(
+            rng,
+            effects.wall_contact_distance.lo,
+            effects.wall_contact_distance.hi,
+        )
+    };
+    let b1 = tilted([-1.0, 0.0, 0.0], l.tilt[0]);
+    let (p1, p2) = ([0.0; 3], [separation, 0.0, 0.0]);
+    let [(pa, ta), (pb, tb)] = sensed::wall_pair(&cfg.spec, effects, (p1, p2), b1, rng)?;
+    let built = |patch, truth, centre, normal| Built {
+        look: Look::Made(patch),
+        truth,
+        centre,
+        normal,
+    };
+    Some((
+        built(pa, ta, p1, b1),
+        built(pb, tb, p2, scale(b1, -1.0)),
+        [p1, p2],
+    ))
+}
+
+fn tilted(base: P3, (angle, azimuth): (f32, f32)) -> P3 {
+    if angle == 0.0 {
+        return base;
+    }
+    let axis = normalize(cross(base, [0.0, azimuth.cos(), azimuth.sin()]));
+    let axis = if norm(axis).is_finite() && norm(axis) > 0.5 {
+        axis
+    } else {
+        any_perpendicular(base)
+    };
+    rotate_about(base, axis, angle)
+}
+
+/// The label a draw is made for: a draw of `kind` must show no violation (positives) or at least
+/// `need`.
+#[derive(Clone, Copy)]
+struct Wanted {
+    kind: SampleKind,
+    need: Violations,
+}
+
+impl Wanted {
+    fn accepts(self, v: Violations) -> bool {
+        if self.kind == SampleKind::Positive {
+            v.is_empty()
+        } else {
+            !v.is_empty() && v.contains(self.need)
+        }
+    }
+}
+
+/// One draw of a `kind` sample; `want` (checked before sensed patches are cut) refuses a draw
+/// early whose label is not the one drawn for.
+fn draw(
+    cfg: &SynthConfig,
+    kind: SampleKind,
+    kinds: &[SampleKind],
+    want: Option<Wanted>,
+    rng: &mut impl Rng,
+) -> Option<Sample> {
+    let l = layout(cfg, kinds, rng);
+    // A thin wall, in sensed data only (the draw is skipped otherwise).
+    let wall = cfg.sensor.filter(|e| {
+        matches!(
+            kind,
+            SampleKind::Positive | SampleKind::Misaligned | SampleKind::TooClose
+        ) && rng.gen::<f32>() < e.p_wall
+    });
+    let (a, b, [p1, p2]) = match wall {
+        Some(effects) => wall_built(cfg, &effects, kind, &l, rng)?,
+        None => free_pair(cfg, kinds, &l, rng)?,
+    };
+    if let (Some(want), Some(_)) = (want, cfg.sensor) {
+        let (v, _) = cfg
+            .mechanics()
+            .evaluate([&a.truth, &b.truth], a.centre, b.centre);
+        if !want.accepts(v) {
+            return None;
+        }
+    }
+    let effects = cfg.sensor.as_ref();
+    let ((look_a, mut a), (look_b, mut b)) = (a.split(), b.split());
+    let mut patches = [
+        look_a.make(&cfg.spec, effects, rng)?,
+        look_b.make(&cfg.spec, effects, rng)?,
+    ];
+    if let (None, Some(effects)) = (wall, effects) {
+        if let Some(d) = effects.registration_shift(rng) {
+            for q in &mut patches[1].points {
+                (q[0], q[1], q[2]) = (q[0] + d[0], q[1] + d[1], q[2] + d[2]);
+            }
+        }
+    }
 
     let q = if cfg.augment.rotate {
         random_rotation(rng)
@@ -520,8 +724,8 @@ fn draw(
         ]
     };
     let place = |x: P3| add(rot(sub(x, mid)), mid);
-    for built in [&mut a, &mut b] {
-        for p in &mut built.patch.points {
+    for (built, patch) in [&mut a, &mut b].into_iter().zip(&mut patches) {
+        for p in &mut patch.points {
             let x = place([p[0], p[1], p[2]]);
             let n = rot([p[3], p[4], p[5]]);
             *p = [x[0], x[1], x[2], n[0], n[1], n[2]];
@@ -532,9 +736,9 @@ fn draw(
         built.centre = place(built.centre);
         built.normal = rot(built.normal);
     }
-    let centroid = mean(a.patch.xyz().chain(b.patch.xyz()));
-    for built in [&mut a, &mut b] {
-        for p in &mut built.patch.points {
+    let centroid = mean(patches.iter().flat_map(|p| p.xyz()));
+    for (built, patch) in [&mut a, &mut b].into_iter().zip(&mut patches) {
+        for p in &mut patch.points {
             p[0] -= centroid[0];
             p[1] -= centroid[1];
             p[2] -= centroid[2];
@@ -548,6 +752,7 @@ fn draw(
         .mechanics()
         .evaluate([&a.truth, &b.truth], a.centre, b.centre);
     let geometry = PairGeometry::measure(a.centre, a.normal, b.centre, b.normal);
+    let [pa, pb] = patches;
     Some(Sample {
         truth: PairTruth {
             graspable: kind == SampleKind::Positive,
@@ -557,10 +762,7 @@ fn draw(
             normals: [normalize(a.normal), normalize(b.normal)],
             geometry,
         },
-        pair: PatchPair {
-            a: a.patch,
-            b: b.patch,
-        },
+        pair: PatchPair { a: pa, b: pb },
     })
 }
 

@@ -6,6 +6,7 @@ mod augment;
 mod kinds;
 mod mechanics;
 mod presets;
+mod sensed;
 mod surface;
 
 pub use crate::constraints::{ContactMechanics, MechanicsGeometry};
@@ -13,6 +14,7 @@ pub use augment::{Augmentations, Range};
 pub use kinds::SampleKind;
 pub use mechanics::CLOUD_RADIUS;
 pub use presets::{Preset, RESERVED_SEED_START};
+pub use sensed::SensorEffects;
 pub use surface::Surface;
 
 use crate::constraints::{GraspConstraints, PairGeometry, Violations};
@@ -68,6 +70,10 @@ pub struct SynthConfig {
     /// mechanics mode, recorded by `synth`/`train` so a run folder states its μ.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mechanics: Option<ContactMechanics>,
+    /// Sensor effects, partial observation and thin walls in the patches (mechanics labels only;
+    /// `None`: the exact height fields, as every data set before it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<SensorEffects>,
 }
 
 impl SynthConfig {
@@ -77,6 +83,13 @@ impl SynthConfig {
             labels,
             mechanics: (labels == Labels::Mechanics).then(ContactMechanics::default),
             ..Default::default()
+        }
+    }
+    /// Mechanics labels on sensed patches ([`SensorEffects::default`]).
+    pub fn sensed() -> Self {
+        Self {
+            sensor: Some(SensorEffects::default()),
+            ..Self::with_labels(Labels::Mechanics)
         }
     }
     /// The mechanics parameters in force.
@@ -119,6 +132,14 @@ impl Generator {
         config.constraints.validate()?;
         config.augment.validate()?;
         config.mechanics().validate()?;
+        if let Some(sensor) = &config.sensor {
+            if config.labels != Labels::Mechanics {
+                return Err(crate::CoreError::Config(
+                    "sensor effects need mechanics labels".into(),
+                ));
+            }
+            sensor.validate()?;
+        }
         Ok(Self { config, seed })
     }
     pub fn config(&self) -> &SynthConfig {

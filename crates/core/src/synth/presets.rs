@@ -17,22 +17,29 @@ pub enum Preset {
     MechanicsValidation,
     /// A mechanics-labelled test set: 1 000 pairs (500 / 500), default augmentations.
     MechanicsTest,
+    /// The validation set of sensed training: 2 000 pairs, mechanics labels, sensor effects.
+    SensedValidation,
+    /// A sensed test set: 1 000 pairs (500 / 500), mechanics labels, sensor effects.
+    SensedTest,
 }
 
 impl Preset {
-    pub const ALL: [Preset; 5] = [
+    pub const ALL: [Preset; 7] = [
         Preset::ReferenceTest,
         Preset::Robustness,
         Preset::Validation,
         Preset::MechanicsValidation,
         Preset::MechanicsTest,
+        Preset::SensedValidation,
+        Preset::SensedTest,
     ];
 
-    /// The validation preset of a label mode (what `train` checks every epoch).
-    pub fn validation(labels: Labels) -> Self {
-        match labels {
-            Labels::Thesis => Preset::Validation,
-            Labels::Mechanics => Preset::MechanicsValidation,
+    /// The validation preset of a training configuration (what `train` checks every epoch).
+    pub fn validation(config: &SynthConfig) -> Self {
+        match (config.labels, config.sensor.is_some()) {
+            (Labels::Thesis, _) => Preset::Validation,
+            (Labels::Mechanics, false) => Preset::MechanicsValidation,
+            (Labels::Mechanics, true) => Preset::SensedValidation,
         }
     }
 
@@ -43,6 +50,8 @@ impl Preset {
             Preset::Validation => "validation",
             Preset::MechanicsValidation => "mechanics-validation",
             Preset::MechanicsTest => "mechanics-test",
+            Preset::SensedValidation => "sensed-validation",
+            Preset::SensedTest => "sensed-test",
         }
     }
     pub fn from_name(name: &str) -> Option<Self> {
@@ -56,11 +65,13 @@ impl Preset {
                 Preset::Validation => 3,
                 Preset::MechanicsValidation => 4,
                 Preset::MechanicsTest => 5,
+                Preset::SensedValidation => 6,
+                Preset::SensedTest => 7,
             }
     }
     pub fn count(self) -> usize {
         match self {
-            Preset::Validation | Preset::MechanicsValidation => 2000,
+            Preset::Validation | Preset::MechanicsValidation | Preset::SensedValidation => 2000,
             _ => 1000,
         }
     }
@@ -73,6 +84,7 @@ impl Preset {
             Preset::MechanicsValidation | Preset::MechanicsTest => {
                 SynthConfig::with_labels(Labels::Mechanics)
             }
+            Preset::SensedValidation | Preset::SensedTest => SynthConfig::sensed(),
             Preset::ReferenceTest | Preset::Validation => SynthConfig::default(),
         }
     }

@@ -79,7 +79,6 @@ impl Surface {
     /// The height field with every per-surface trigonometry done once (a patch has 1 024 points).
     /// Waves are separable: `sin(f·x̂)` per column and `cos(f·ŷ)` per row, looked up by grid index.
     fn height_field(&self, spec: &PatchSpec) -> impl Fn(usize, f32, f32, f32, f32) -> f32 {
-        let half = spec.side / 2.0;
         let g = spec.grid;
         let wave_x: Vec<f32> = (0..g)
             .map(|c| {
@@ -93,20 +92,38 @@ impl Surface {
                     .map_or(0.0, |(_, f)| (f * spec.normalised_uv(r * g).1).cos())
             })
             .collect();
+        let field = self.field(spec);
+        move |k, u, v, xh, yh| field(u, v, xh, yh, wave_x[k % g], wave_y[k / g])
+    }
+
+    /// The same height field at any `(u, v)` (m), for surfaces sampled as a cloud.
+    pub(super) fn height_at(&self, spec: &PatchSpec) -> impl Fn(f32, f32) -> f32 {
+        let half = spec.side / 2.0;
+        let f = self.waves.map_or(0.0, |(_, f)| f);
+        let field = self.field(spec);
+        move |u, v| {
+            let (xh, yh) = (u / half, v / half);
+            field(u, v, xh, yh, (f * xh).sin(), (f * yh).cos())
+        }
+    }
+
+    /// The height at `(u, v)`, normalised `(x̂, ŷ)`, given the wave factors `sin(f·x̂)`, `cos(f·ŷ)`.
+    fn field(&self, spec: &PatchSpec) -> impl Fn(f32, f32, f32, f32, f32, f32) -> f32 {
+        let half = spec.side / 2.0;
         let (tx, ty) = (self.tilt.0.tan(), self.tilt.1.tan());
         let curv = self.curvature.map(|(k1, k2, a)| (k1, k2, a.cos(), a.sin()));
         let waves = self.waves;
         let bend = self
             .bend
             .map(|(a, tau, delta)| (a.cos(), a.sin(), tau, delta.tan() * half * BEND_WIDTH));
-        move |k, u, v, xh, yh| {
+        move |u, v, xh, yh, wave_x, wave_y| {
             let mut z = tx * v + ty * u;
             if let Some((k1, k2, c, s)) = curv {
                 let (up, vp) = (c * u + s * v, -s * u + c * v);
                 z -= 0.5 * (k1 * up * up + k2 * vp * vp);
             }
             if let Some((amp, _)) = waves {
-                z += amp * wave_x[k % g] * wave_y[k / g];
+                z += amp * wave_x * wave_y;
             }
             if let Some((c, s, tau, scale)) = bend {
                 let x = (xh * c + yh * s - tau) / BEND_WIDTH;
@@ -124,18 +141,22 @@ impl Surface {
         }
     }
 
-    /// Grid points around contact `p` with base outward normal `n` (unit), and the true outward
-    /// normal at the contact (the tilted plane's normal).
-    pub fn build(&self, spec: &PatchSpec, p: P3, n: P3, rng: &mut impl Rng) -> (Patch, P3) {
+    /// The grid's tangent axes `(e1, e2)` about the base normal `n` (unit), spun by `spin`.
+    pub(super) fn frame(&self, n: P3) -> (P3, P3) {
         let e1 = any_perpendicular(n);
         let e2 = cross(n, e1);
         let (c, s) = (self.spin.cos(), self.spin.sin());
-        let (e1, e2) = (
+        (
             add(scale(e1, c), scale(e2, s)),
             add(scale(e1, -s), scale(e2, c)),
-        );
+        )
+    }
+
+    /// Grid points around contact `p` with base outward normal `n` (unit), and the true outward
+    /// normal at the contact (the tilted plane's normal).
+    pub fn build(&self, spec: &PatchSpec, p: P3, n: P3, rng: &mut impl Rng) -> (Patch, P3) {
+        let (e1, e2) = self.frame(n);
         let noise = Normal::new(0.0f32, self.noise_sigma.max(0.0)).expect("σ ≥ 0");
-        let _half = spec.side / 2.0;
         let height = self.height_field(spec);
         let xyz: Vec<P3> = (0..spec.points())
             .map(|k| {
@@ -165,13 +186,7 @@ impl Surface {
         extra: &dyn Fn(f32, f32) -> f32,
         rng: &mut impl Rng,
     ) -> (Vec<P3>, Vec<P3>) {
-        let e1 = any_perpendicular(n);
-        let e2 = cross(n, e1);
-        let (c, s) = (self.spin.cos(), self.spin.sin());
-        let (e1, e2) = (
-            add(scale(e1, c), scale(e2, s)),
-            add(scale(e1, -s), scale(e2, c)),
-        );
+        let (e1, e2) = self.frame(n);
         let noise = Normal::new(0.0f32, self.noise_sigma.max(0.0)).expect("σ ≥ 0");
         let height = self.height_field(spec);
         let mut clean = Vec::with_capacity(spec.points());

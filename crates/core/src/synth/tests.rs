@@ -231,9 +231,16 @@ fn old_run_configs_read_as_thesis_and_round_trip() {
 
 #[test]
 fn mechanics_presets_live_at_reserved_seeds() {
-    let v = Preset::validation(Labels::Mechanics);
+    let v = Preset::validation(&SynthConfig::with_labels(Labels::Mechanics));
     assert_eq!(v, Preset::MechanicsValidation);
-    assert_eq!(Preset::validation(Labels::Thesis), Preset::Validation);
+    assert_eq!(
+        Preset::validation(&SynthConfig::default()),
+        Preset::Validation
+    );
+    assert_eq!(
+        Preset::validation(&SynthConfig::sensed()),
+        Preset::SensedValidation
+    );
     assert_eq!(v.config().labels, Labels::Mechanics);
     let seeds: std::collections::HashSet<u64> = Preset::ALL.iter().map(|p| p.seed()).collect();
     assert_eq!(seeds.len(), Preset::ALL.len());
