@@ -127,6 +127,9 @@ impl PatchExtractor {
             })
             .collect();
         let neighbours = grid.nearest_for_nodes::<FIT_NEIGHBOURS>(&nodes);
+        // A slope is taken as determined by neighbours spread over more than a quarter of a grid
+        // spacing across it (the ridge's scale; ≈ 3 % shrinkage where they span the usual ±1 mm).
+        let ridge = FIT_NEIGHBOURS as f64 * (spec.spacing() as f64 / 4.0).powi(2);
         let covered = neighbours
             .iter()
             .filter(|nb| nb[0].1.sqrt() <= reach)
@@ -135,7 +138,7 @@ impl PatchExtractor {
             .iter()
             .zip(&neighbours)
             .map(|(&[u, v], nb)| {
-                let h = local_height(&local, nb, u, v);
+                let h = local_height(&local, nb, u, v, ridge, half);
                 add(add(c, add(scale(e1, u), scale(e2, v))), scale(n, h))
             })
             .collect();
@@ -196,8 +199,13 @@ fn cloud_spacing(grid: &TangentGrid, uv: &[[f32; 2]], nb: &mut Vec<(u32, f32)>) 
 
 /// Height of the surface at `(u, v)`: a least-squares plane `h = a + b·du + c·dv` through the
 /// neighbours (exact on locally planar surfaces, unlike inverse-distance weighting, which flattens
-/// slopes); inverse-distance weighting where the neighbours are collinear.
-fn local_height(local: &[P3], nb: &[(u32, f32)], u: f32, v: f32) -> f32 {
+/// slopes), with the slopes lightly ridge-regularised by `ridge` (m²). Beyond a rim or a thin
+/// part's silhouette the neighbours lie almost on a line; unregularised, the slope across that line
+/// is fitted to noise, and a node 10 mm away got heights of metres (a third of the ape's patches,
+/// 9 % of the ACRONYM mug's). With the ridge an undetermined slope goes to zero: the surface
+/// continues flat. The result stays within `limit` of the tangent plane, as every point the
+/// patch is cut from does.
+fn local_height(local: &[P3], nb: &[(u32, f32)], u: f32, v: f32, ridge: f64, limit: f32) -> f32 {
     let mut m = Matrix3::<f64>::zeros();
     let mut r = Vector3::<f64>::zeros();
     for &(i, _) in nb {
@@ -206,20 +214,25 @@ fn local_height(local: &[P3], nb: &[(u32, f32)], u: f32, v: f32) -> f32 {
         m += x * x.transpose();
         r += x * p[2] as f64;
     }
-    if let Some(sol) = m
+    m[(1, 1)] += ridge;
+    m[(2, 2)] += ridge;
+    let h = match m
         .try_inverse()
         .map(|inv| inv * r)
-        .filter(|s| s[0].is_finite() && m.determinant().abs() > 1e-24)
+        .filter(|s| s[0].is_finite())
     {
-        return sol[0] as f32;
-    }
-    let (mut wsum, mut h) = (0.0f32, 0.0f32);
-    for &(i, d2) in nb {
-        let w = 1.0 / (d2 + 1e-10);
-        wsum += w;
-        h += w * local[i as usize][2];
-    }
-    h / wsum
+        Some(sol) => sol[0] as f32,
+        None => {
+            let (mut wsum, mut h) = (0.0f32, 0.0f32);
+            for &(i, d2) in nb {
+                let w = 1.0 / (d2 + 1e-10);
+                wsum += w;
+                h += w * local[i as usize][2];
+            }
+            h / wsum
+        }
+    };
+    h.clamp(-limit, limit)
 }
 
 #[cfg(test)]

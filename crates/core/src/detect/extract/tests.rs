@@ -293,3 +293,36 @@ fn a_patch_cut_on_a_mirrored_surface_keeps_the_training_layout() {
     };
     compare(&p, &synthetic(s, &spec), &spec, outward, 0.15e-3);
 }
+
+/// The flat face of a rim 1.5 mm wide seen edge-on: the grid nodes 10 mm off it have only
+/// neighbours along a line. Their slope across the line is undetermined and must not be fitted to
+/// the noise (unregularised, a third of the ape's patches reached heights of metres): the surface
+/// continues flat.
+#[test]
+fn nodes_beyond_a_narrow_strip_continue_it_flat() {
+    let spec = PatchSpec::default();
+    let c = cloud(3_000, |r| {
+        (
+            [
+                r.gen_range(-0.015..0.015),
+                r.gen_range(-0.00075..0.00075),
+                r.gen_range(-0.00005..0.00005),
+            ],
+            [0.0, 0.0, 1.0],
+        )
+    });
+    let ex = PatchExtractor {
+        min_coverage: 0.0,
+        ..PatchExtractor::new(spec, ExtractMode::Extent)
+    };
+    let p = ex
+        .extract_oriented(
+            &c,
+            &CloudIndex::new(&c.points),
+            nearest_index(&c, [0.0; 3]),
+            [0.0, 0.0, 1.0],
+        )
+        .unwrap();
+    let worst = p.points.iter().map(|q| q[2].abs()).fold(0.0, f32::max);
+    assert!(worst < 0.0005, "a node left the strip's plane by {worst} m");
+}
