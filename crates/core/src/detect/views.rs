@@ -108,30 +108,6 @@ pub struct SingleView {
     pub summary: SingleViewSummary,
 }
 
-/// Largest share of what remains that may lie behind a removed plane for it to be a support.
-const MAX_BEHIND_SUPPORT: f32 = 0.25;
-
-/// RANSAC's plane, removed, when it can be what the objects stand on: the objects then lie on its
-/// camera side, and at most a quarter of what is left lies behind it. Otherwise the cloud stays
-/// whole and no support is reported. One case is a camera at table height: the table top gives no
-/// return there, and the largest plane is an object's face, with the rest of the object behind it.
-fn supporting_plane(c: PointCloud, d: f32, seed: u64) -> (PointCloud, Option<[f32; 4]>) {
-    let (rest, plane) = remove_plane_ransac(&c, d, 500, seed);
-    let Some(p) = plane else {
-        return (rest, None);
-    };
-    let behind = rest
-        .points
-        .iter()
-        .filter(|q| p[0] * q[0] + p[1] * q[1] + p[2] * q[2] + p[3] < -d)
-        .count();
-    if behind as f32 > MAX_BEHIND_SUPPORT * rest.points.len() as f32 {
-        (c, None)
-    } else {
-        (rest, Some(p))
-    }
-}
-
 pub const HYPOTHESIS: &str = "mirror symmetry: each object's observed surface mirrored across the plane (perpendicular or parallel to the table when one is found, else within 60° of the view ray) that puts the most mirrored points behind the observed surface and the fewest in observed free space, outside the object's outline or under the table; hypothesised points carry the mirrored outward normals";
 
 /// Steps 1–4 of the module doc on `c` (cropped, down-sampled, outliers removed; table not yet
@@ -149,7 +125,7 @@ pub fn prepare(
         CoreError::Input("0 grasps: no point of the view lies in front of its viewpoint".into())
     })?;
     let (c, support) = match pre.remove_plane {
-        Some(d) => supporting_plane(c, d, seed),
+        Some(d) => remove_plane_ransac(&c, d, 500, seed),
         None => (c, None),
     };
     let clusters = euclidean_clusters(&c.points, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS);
@@ -266,53 +242,6 @@ mod tests {
             normals: None,
             viewpoints,
         }
-    }
-
-    /// A 60 mm box seen from table height, the table top out of sight: its front face is the
-    /// largest plane, the rest of the box behind it. That face is no support: nothing is removed.
-    /// On a table seen from above the table is the support and goes.
-    #[test]
-    fn a_plane_with_the_object_behind_it_is_no_support() {
-        // Points every `step` over a 60 mm square.
-        let grid = |step: f32, f: &dyn Fn(f32, f32) -> P3| -> Vec<P3> {
-            let k = (0.06 / step).round() as usize;
-            (0..k)
-                .flat_map(|i| (0..k).map(move |j| (i as f32 * step, j as f32 * step)))
-                .map(|(a, b)| f(a, b))
-                .collect()
-        };
-        // The face toward the camera is sampled densest: it is the plane RANSAC finds.
-        let front = grid(0.0005, &|a, b| [0.0, a - 0.03, b]);
-        let top = grid(0.001, &|a, b| [b, a - 0.03, 0.06]);
-        let side = grid(0.001, &|a, b| [b, 0.03, a]);
-        let edge_on = PointCloud {
-            points: [front.clone(), top.clone(), side].concat(),
-            normals: None,
-            viewpoints: vec![[-0.5, 0.0, 0.06]],
-        };
-        let n = edge_on.points.len();
-        let (kept, support) = supporting_plane(edge_on, 0.005, 1);
-        assert_eq!((kept.points.len(), support), (n, None));
-        // The same box's top and front on a wide table, seen from above.
-        let table: Vec<P3> = (0..150)
-            .flat_map(|i| {
-                (0..150).map(move |j| [i as f32 * 0.002 - 0.15, j as f32 * 0.002 - 0.15, 0.0])
-            })
-            .collect();
-        let lift = |v: Vec<P3>| {
-            v.into_iter()
-                .map(|p| [p[0], p[1], p[2] + 0.01])
-                .collect::<Vec<_>>()
-        };
-        let scene = PointCloud {
-            points: [table, lift(front), lift(top)].concat(),
-            normals: None,
-            viewpoints: vec![[-0.3, 0.0, 0.5]],
-        };
-        let (kept, support) = supporting_plane(scene, 0.005, 1);
-        let s = support.expect("the table supports");
-        assert!(s[2] > 0.99, "{s:?}");
-        assert_eq!(kept.points.len(), 14_400 + 3_600);
     }
 
     #[test]
