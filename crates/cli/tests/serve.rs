@@ -2,7 +2,7 @@
 //! format; every bad request is a 4xx with a JSON message and the server keeps serving;
 //! back-pressure (503), the time limit (504) and a graceful stop on SIGTERM.
 mod common;
-use common::server::{demo, error_message, get, post, Server, BIN};
+use common::server::{demo, error_message, get, post, try_post, Server, BIN};
 use rcvgrasp_core::cloud::io::{encode_npy_f32, load_cloud, LoadOptions};
 use std::process::Command;
 
@@ -172,7 +172,13 @@ fn bad_requests_are_4xx_with_a_message_and_the_server_keeps_serving() {
         ),
     ];
     for (path, ct, body, status, message) in cases {
-        let (s, answer) = post(&server.base, path, ct, &body);
+        // The server answers 413 from the Content-Length header and closes the connection; a
+        // client still writing the oversized body then gets a broken pipe instead of the answer
+        // (a race on a loaded machine, as with any server that refuses a large upload early).
+        let tries = if status == 413 { 5 } else { 1 };
+        let (s, answer) = (0..tries)
+            .find_map(|_| try_post(&server.base, path, ct, &body).ok())
+            .unwrap_or_else(|| panic!("{path}: no answer in {tries} tries"));
         assert_eq!(s, status, "{path} {ct:?} ({} B): {answer}", body.len());
         let m = error_message(&answer);
         assert!(m.contains(message), "{path} {ct:?}: {m}");

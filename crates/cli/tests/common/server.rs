@@ -105,6 +105,16 @@ pub fn post(
     content_type: Option<&str>,
     body: &[u8],
 ) -> (u16, String) {
+    try_post(base, path_and_query, content_type, body).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// [`post`], with a transport failure returned instead of a panic.
+pub fn try_post(
+    base: &str,
+    path_and_query: &str,
+    content_type: Option<&str>,
+    body: &[u8],
+) -> Result<(u16, String), String> {
     let mut req = ureq::post(&format!("{base}{path_and_query}")).timeout(Duration::from_secs(300));
     if let Some(t) = content_type {
         req = req.set("Content-Type", t);
@@ -113,14 +123,14 @@ pub fn post(
 }
 
 pub fn get(base: &str, path: &str) -> (u16, String) {
-    answer(ureq::get(&format!("{base}{path}")).call())
+    answer(ureq::get(&format!("{base}{path}")).call()).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn answer(r: Result<ureq::Response, ureq::Error>) -> (u16, String) {
+fn answer(r: Result<ureq::Response, ureq::Error>) -> Result<(u16, String), String> {
     match r {
-        Ok(r) => (r.status(), r.into_string().unwrap()),
-        Err(ureq::Error::Status(code, r)) => (code, r.into_string().unwrap()),
-        Err(e) => panic!("transport error: {e}"),
+        Ok(r) => Ok((r.status(), r.into_string().unwrap())),
+        Err(ureq::Error::Status(code, r)) => Ok((code, r.into_string().unwrap())),
+        Err(e) => Err(format!("transport error: {e}")),
     }
 }
 
