@@ -288,6 +288,9 @@ pub(super) fn sensed_patch(
     extract(spec, &cloud_of(&seen), 0, n)
 }
 
+/// A patch and the true surface (points, outward normals) it was cut from.
+pub(super) type CutPatch = (Patch, Vec<(P3, P3)>);
+
 /// A thin wall: faces through `p1` (outward `b1`) and `p2` (outward `−b1`) ending at a rounded rim.
 /// Returns each patch with its true surface (its face and the rim's cap), or `None` when the draw
 /// puts the second contact past the rim or a patch cannot be cut.
@@ -297,7 +300,7 @@ pub(super) fn wall_pair(
     (p1, p2): (P3, P3),
     b1: P3,
     rng: &mut impl Rng,
-) -> Option<[(Patch, Vec<(P3, P3)>); 2]> {
+) -> Option<[CutPatch; 2]> {
     let b2 = scale(b1, -1.0);
     let thickness = dot(sub(p2, p1), b2);
     if thickness <= 0.0 {
