@@ -36,11 +36,8 @@ use super::kinds::{multi_kinds, random_rotation, rotate_about, SampleKind};
 use super::sensed::{self, SensorEffects};
 use super::surface::Surface;
 use super::{PairTruth, Sample, SynthConfig};
-use crate::cloud::index::CloudIndex;
-use crate::cloud::PointCloud;
 use crate::constraints::{PairGeometry, Violations};
 use crate::detect::extract::TRAINING_MIN_COVERAGE;
-use crate::detect::{ExtractMode, PatchExtractor};
 use crate::geometry::{add, any_perpendicular, cross, mean, norm, normalize, scale, sub, P3};
 use crate::patch::{grid_normals, Patch, PatchPair, PatchSpec};
 use nalgebra::UnitQuaternion;
@@ -352,27 +349,18 @@ fn cloud_patch(
     let reach = 1.5 * spec.side / 2.0 + h;
     let truth = narrow_samples(shape, p, n, reach, h, rng);
     let noise = Normal::new(0.0f32, sigma.max(0.0)).expect("σ ≥ 0");
-    let points: Vec<P3> = truth
+    let noisy: Vec<(P3, P3)> = truth
         .iter()
-        .map(|(q, nn)| {
+        .map(|&(q, nn)| {
             if sigma > 0.0 {
-                add(*q, scale(*nn, noise.sample(rng)))
+                (add(q, scale(nn, noise.sample(rng))), nn)
             } else {
-                *q
+                (q, nn)
             }
         })
         .collect();
-    let cloud = PointCloud {
-        points,
-        normals: Some(truth.iter().map(|t| t.1).collect()),
-        viewpoints: vec![],
-    };
-    let index = CloudIndex::new(&cloud.points);
-    let extractor = PatchExtractor {
-        min_coverage: TRAINING_MIN_COVERAGE,
-        ..PatchExtractor::new(*spec, ExtractMode::Extent)
-    };
-    let patch = extractor.extract_oriented(&cloud, &index, 0, n)?;
+    let cloud = sensed::cloud_of(&noisy);
+    let patch = sensed::extract(spec, &cloud, 0, n, TRAINING_MIN_COVERAGE)?;
     Some(Built {
         look: Look::Made(patch),
         truth,
@@ -897,29 +885,13 @@ mod tests {
     fn mechanics_samples_match_their_labels_and_are_balanced() {
         let gen = Generator::new(SynthConfig::with_labels(Labels::Mechanics), 7).unwrap();
         let t = std::time::Instant::now();
-        let s = gen.samples(0, 200);
+        let s = crate::synth::tests::assert_labelled_balanced_and_finite(&gen);
         eprintln!("200 mechanics pairs in {:.2} s", t.elapsed().as_secs_f64());
-        assert_eq!(s.iter().filter(|s| s.truth.graspable).count(), 100);
         let mut kinds = std::collections::HashMap::new();
         for x in &s {
             *kinds.entry(x.truth.kind.name()).or_insert(0) += 1;
-            assert_eq!(
-                x.truth.graspable,
-                x.truth.violations.is_empty(),
-                "{:?}",
-                x.truth
-            );
-            assert_eq!(x.pair.a.points.len(), 1024);
-            assert!(x
-                .pair
-                .a
-                .points
-                .iter()
-                .chain(&x.pair.b.points)
-                .all(|p| p.iter().all(|v| v.is_finite())));
         }
         eprintln!("{kinds:?}");
-        assert_eq!(gen.sample(13), s[13]);
     }
 
     #[test]

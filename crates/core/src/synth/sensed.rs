@@ -256,7 +256,7 @@ pub(super) fn height_samples(
 }
 
 /// A cloud of `points` with their normals.
-fn cloud_of(points: &[(P3, P3)]) -> PointCloud {
+pub(super) fn cloud_of(points: &[(P3, P3)]) -> PointCloud {
     PointCloud {
         points: points.iter().map(|s| s.0).collect(),
         normals: Some(points.iter().map(|s| s.1).collect()),
@@ -264,11 +264,18 @@ fn cloud_of(points: &[(P3, P3)]) -> PointCloud {
     }
 }
 
-/// The patch the detector cuts at `cloud[centre]` (outward normal `n`), at detection's coverage limit.
-pub(super) fn extract(spec: &PatchSpec, cloud: &PointCloud, centre: usize, n: P3) -> Option<Patch> {
+/// The patch the detector cuts at `cloud[centre]` (outward normal `n`), refused below
+/// `min_coverage`.
+pub(super) fn extract(
+    spec: &PatchSpec,
+    cloud: &PointCloud,
+    centre: usize,
+    n: P3,
+    min_coverage: f32,
+) -> Option<Patch> {
     let index = CloudIndex::new(&cloud.points);
     let extractor = PatchExtractor {
-        min_coverage: MIN_COVERAGE,
+        min_coverage,
         ..PatchExtractor::new(*spec, ExtractMode::Extent)
     };
     extractor.extract_oriented(cloud, &index, centre, n)
@@ -285,7 +292,7 @@ pub(super) fn sensed_patch(
     rng: &mut impl Rng,
 ) -> Option<Patch> {
     let seen = effects.observe(camera, seen_surface, rng)?;
-    extract(spec, &cloud_of(&seen), 0, n)
+    extract(spec, &cloud_of(&seen), 0, n, MIN_COVERAGE)
 }
 
 /// A patch and the true surface (points, outward normals) it was cut from.
@@ -368,8 +375,8 @@ pub(super) fn wall_pair(
     }
     let cloud = cloud_of(&cloud_points);
     let cap: Vec<(P3, P3)> = caps.concat();
-    let a = extract(spec, &cloud, starts[0], b1)?;
-    let b = extract(spec, &cloud, starts[1], b2)?;
+    let a = extract(spec, &cloud, starts[0], b1, MIN_COVERAGE)?;
+    let b = extract(spec, &cloud, starts[1], b2, MIN_COVERAGE)?;
     let truth = |face: &[(P3, P3)]| face.iter().chain(&cap).copied().collect::<Vec<_>>();
     Some([(a, truth(&faces[0])), (b, truth(&faces[1]))])
 }
@@ -384,21 +391,7 @@ mod tests {
     #[test]
     fn sensed_samples_match_their_labels_and_are_balanced() {
         let gen = Generator::new(SynthConfig::sensed(), 7).unwrap();
-        let s = gen.samples(0, 200);
-        assert_eq!(s.iter().filter(|s| s.truth.graspable).count(), 100);
-        for x in &s {
-            assert_eq!(
-                x.truth.graspable,
-                x.truth.violations.is_empty(),
-                "{:?}",
-                x.truth
-            );
-            for p in [&x.pair.a, &x.pair.b] {
-                assert_eq!(p.points.len(), 1024);
-                assert!(p.points.iter().all(|q| q.iter().all(|v| v.is_finite())));
-            }
-        }
-        assert_eq!(gen.sample(13), s[13]);
+        let s = crate::synth::tests::assert_labelled_balanced_and_finite(&gen);
         // Sensor effects change what the network sees, not the plain mechanics stream.
         let plain =
             Generator::new(SynthConfig::with_labels(crate::synth::Labels::Mechanics), 7).unwrap();

@@ -14,6 +14,27 @@ fn remeasure(p: &Patch, spec: &PatchSpec) -> (P3, P3) {
 const NORMAL_TOL_DEG: f32 = 8.5;
 const CENTRE_TOL: f32 = 0.0015;
 
+/// Samples `0..200` of `gen`: half graspable, each labelled graspable exactly when it violates
+/// nothing, both patches full grids of finite points, and sample 13 the same drawn alone.
+pub(super) fn assert_labelled_balanced_and_finite(gen: &Generator) -> Vec<Sample> {
+    let s = gen.samples(0, 200);
+    assert_eq!(s.iter().filter(|s| s.truth.graspable).count(), 100);
+    for x in &s {
+        assert_eq!(
+            x.truth.graspable,
+            x.truth.violations.is_empty(),
+            "{:?}",
+            x.truth
+        );
+        for p in [&x.pair.a, &x.pair.b] {
+            assert_eq!(p.points.len(), gen.config().spec.points());
+            assert!(p.points.iter().all(|q| q.iter().all(|v| v.is_finite())));
+        }
+    }
+    assert_eq!(gen.sample(13), s[13]);
+    s
+}
+
 fn generator(augment: Augmentations, seed: u64) -> Generator {
     Generator::new(
         SynthConfig {

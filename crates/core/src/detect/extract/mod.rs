@@ -201,8 +201,8 @@ fn cloud_spacing(grid: &TangentGrid, uv: &[[f32; 2]], nb: &mut Vec<(u32, f32)>) 
 /// neighbours (exact on locally planar surfaces, unlike inverse-distance weighting, which flattens
 /// slopes), with the slopes lightly ridge-regularised by `ridge` (m²). Beyond a rim or a thin
 /// part's silhouette the neighbours lie almost on a line; unregularised, the slope across that line
-/// is fitted to noise, and a node 10 mm away got heights of metres (a third of the ape's patches,
-/// 9 % of the ACRONYM mug's). With the ridge an undetermined slope goes to zero: the surface
+/// is fitted to noise, and a node 10 mm away got heights up to metres (beyond 100 mm on 12 % of the
+/// ape's patches and 9 % of the ACRONYM mug's). With the ridge an undetermined slope goes to zero: the surface
 /// continues flat. The result stays within `limit` of the tangent plane, as every point the
 /// patch is cut from does.
 fn local_height(local: &[P3], nb: &[(u32, f32)], u: f32, v: f32, ridge: f64, limit: f32) -> f32 {
