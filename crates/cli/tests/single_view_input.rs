@@ -155,3 +155,48 @@ fn a_real_depth_image_gives_grasps_that_say_which_contacts_were_hypothesised() {
         .iter()
         .all(|g| g["gripper_unobserved_fraction"].is_number() && g["cluster"].is_number()));
 }
+
+#[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
+#[test]
+fn a_standing_mug_seen_once_is_mirrored_upright_and_gives_grasps() {
+    let pcd = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/scenes/gpd/table_mug.pcd"
+    );
+    let t = tempfile::tempdir().unwrap();
+    let json = t.path().join("g.json");
+    let out = Command::new(BIN)
+        .args([
+            "detect",
+            pcd,
+            "--remove-plane-mm",
+            "8",
+            "--out",
+            json.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let sv = &v["single_view"];
+    let up: Vec<f64> = (0..3)
+        .map(|k| sv["support_plane"][k].as_f64().unwrap())
+        .collect();
+    let m: Vec<f64> = (0..3)
+        .map(|k| {
+            sv["clusters"][0]["completion"]["plane"]["plane"]["normal"][k]
+                .as_f64()
+                .unwrap()
+        })
+        .collect();
+    // The mirror plane stands upright (its normal lies in the table plane), not across the mug's
+    // height, which would map its sides onto themselves and hypothesise nothing behind it.
+    let cos: f64 = up.iter().zip(&m).map(|(a, b)| a * b).sum();
+    assert!(cos.abs() < 0.1, "mirror normal {m:?}, table normal {up:?}");
+    let grasps = v["grasps"].as_array().unwrap();
+    assert!(grasps.len() >= 5, "{} grasps", grasps.len());
+}

@@ -2,7 +2,13 @@
 //!
 //! Most household objects have a plane of mirror symmetry, and for an object standing on a table
 //! it is usually perpendicular to the table (Bohg et al., ICRA 2011, "Mind the gap"); lying
-//! objects (tools) are often symmetric about a plane parallel to it. Mirroring the observed
+//! objects (tools, a box on its face) are often symmetric about a plane parallel to it. That
+//! plane is only tried for a cluster that lies: less than [`LYING_ASPECT`] as tall above the
+//! table as it is wide across it. A standing object (a mug, a bottle) is never mirrored top to
+//! bottom: such a plane maps its upright sides onto themselves, which the view confirms for any
+//! height, and hypothesises nothing behind it (traced on GPD's `table_mug.pcd`: the plane
+//! parallel to the table won by confirmation, 28 % of its image hidden, over the upright plane
+//! across the view that put 70 % behind the mug with 0.8 % more violations). Mirroring the observed
 //! surface across the right plane puts a copy where the sensor could not look. The plane is
 //! searched, not assumed: every candidate is judged by what the sensor saw ([`RangeImage`]):
 //!
@@ -49,6 +55,10 @@ pub const MIN_HIDDEN: f32 = 0.25;
 const SCORE_POINTS: usize = 1500;
 /// Plane directions tried: every 10° about the table normal, or within 60° of the view ray.
 const AZIMUTH_STEP_DEG: f32 = 10.0;
+/// Height-to-width ratio below which a cluster on a table counts as lying, so that a mirror plane
+/// parallel to the table is tried: 1/2 (a hammer or a screwdriver is 1/8–1/4, a box on its face
+/// about 1/3; a mug, a bottle or an apple standing is 0.8–2).
+pub const LYING_ASPECT: f32 = 0.5;
 
 /// A plane `normal · p = offset` (unit normal).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -139,12 +149,30 @@ fn score_plane(points: &[P3], plane: MirrorPlane, scene: &Scene) -> PlaneScore {
     }
 }
 
-/// Candidate plane normals: perpendicular to the table every 10° plus the table normal itself;
-/// without a table, the view ray and rings at 15°–60° around it. Both add the principal axes of
+/// Candidate plane normals: perpendicular to the table every 10° plus, for a lying cluster, the
+/// table normal itself; without a table, the view ray and rings at 15°–60° around it. Both add the principal axes of
 /// the observed surface (projected into the table plane when there is one): a box face's normal
 /// and a long object's axis are among them exactly, where a 10°–15° grid would miss them.
 fn directions(view: P3, support: Option<[f32; 4]>, probe: &[P3]) -> Vec<P3> {
     let mut v = grid_directions(view, support);
+    if let Some(s) = support {
+        let up = normalize([s[0], s[1], s[2]]);
+        let extent = |m: P3| {
+            let (lo, hi) = probe.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
+                let t = dot(m, *p);
+                (lo.min(t), hi.max(t))
+            });
+            hi - lo
+        };
+        let width = v
+            .iter()
+            .filter(|&&m| m != up)
+            .map(|&m| extent(m))
+            .fold(0.0, f32::max);
+        if extent(up) >= LYING_ASPECT * width {
+            v.retain(|&m| m != up);
+        }
+    }
     let axes = crate::geometry::pca(probe).1;
     for a in axes {
         let a = match support {
@@ -281,4 +309,40 @@ pub fn mirrored_surface(
             (!bad && !near).then(|| (q, plane.reflect_dir(n)))
         })
         .unzip()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points filling a box `[0, x] × [0, y] × [0, z]` on a table `z = 0`, every 5 mm.
+    fn block(x: f32, y: f32, z: f32) -> Vec<P3> {
+        let n = |l: f32| (l / 0.005) as usize + 1;
+        let mut v = Vec::new();
+        for i in 0..n(x) {
+            for j in 0..n(y) {
+                for k in 0..n(z) {
+                    v.push([i as f32 * 0.005, j as f32 * 0.005, k as f32 * 0.005]);
+                }
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn only_a_lying_object_is_mirrored_across_a_plane_parallel_to_the_table() {
+        let table = Some([0.0, 0.0, 1.0, 0.0]);
+        let view = normalize([1.0, 0.0, -1.0]);
+        let has_up = |points: &[P3]| {
+            directions(view, table, points)
+                .iter()
+                .any(|m| m[2].abs() > 0.99)
+        };
+        // A mug or a bottle standing: 100 mm tall, 80 mm wide.
+        assert!(!has_up(&block(0.08, 0.08, 0.10)));
+        // A hammer or a box lying: 30 mm tall, 200 mm long.
+        assert!(has_up(&block(0.20, 0.04, 0.03)));
+        // Without a table, no direction is special.
+        assert!(!directions(view, None, &block(0.08, 0.08, 0.10)).is_empty());
+    }
 }
