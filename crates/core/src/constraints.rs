@@ -157,7 +157,8 @@ pub struct ContactMechanics {
     /// compression and about one grid spacing (0.65 mm).
     pub compliance: f32,
     /// Slip distance along the surface (m) the contact must survive: 2 mm, a small
-    /// positioning/rolling error of the object in the jaws.
+    /// positioning/rolling error of the object in the jaws. The same slip must leave the contact
+    /// on the pad ([`PAD_TURN_DEG`]).
     pub slip: f32,
 }
 
@@ -174,6 +175,12 @@ impl Default for ContactMechanics {
     }
 }
 
+/// How far (degrees) the surface must turn between the closing line and a pressed region near the
+/// pad's rim for the contact to count as off the pad: 5°, above the normal scatter of a flat face
+/// under the generator's waves and bending, far below the 13° of a 75 mm can gripped 14 mm off
+/// its axis.
+pub const PAD_TURN_DEG: f32 = 5.0;
+
 /// What [`ContactMechanics::evaluate`] measured (angles in degrees, lengths in m).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MechanicsGeometry {
@@ -185,6 +192,12 @@ pub struct MechanicsGeometry {
     pub line_deg: [f32; 2],
     /// Largest squeeze angle of the normals within `slip` of each contact.
     pub slip_deg: [f32; 2],
+    /// Distance of each pressed region's centre from the closing line, i.e. from the pad's
+    /// centre (m; 0 when a pad meets nothing).
+    pub pad_offset: [f32; 2],
+    /// Angle between each pressed region's normal and the surface normal where the closing line
+    /// meets the surface (degrees): how far the surface turns under the pad.
+    pub pad_turn_deg: [f32; 2],
     /// Contact points `p1, p2` and contact normals `n1, n2`.
     pub contacts: [P3; 2],
     pub normals: [P3; 2],
@@ -195,6 +208,8 @@ pub struct MechanicsGeometry {
 /// One jaw's contact: region points (indices), contact point, normal, first-touch depth.
 struct JawContact {
     region: Vec<usize>,
+    /// Centre of the pressed region: where the resultant of a uniform pad pressure acts.
+    centroid: P3,
     point: P3,
     normal: P3,
     touch: P3,
@@ -254,6 +269,7 @@ impl ContactMechanics {
         );
         Some(JawContact {
             region,
+            centroid,
             point,
             normal,
             touch: surface[first].0,
@@ -281,6 +297,8 @@ impl ContactMechanics {
                 squeeze_deg: [180.0; 2],
                 line_deg: [180.0; 2],
                 slip_deg: [180.0; 2],
+                pad_offset: [0.0; 2],
+                pad_turn_deg: [0.0; 2],
                 contacts: [c1, c2],
                 normals: [[0.0; 3]; 2],
                 outwardness: 0.0,
@@ -326,6 +344,27 @@ impl ContactMechanics {
             slip_of(surfaces[0], j1.point, d),
             slip_of(surfaces[1], j2.point, scale(d, -1.0)),
         ];
+        // Off the pad: the pressed region centred within `slip` of the pad's rim on a surface that
+        // turns under the pad (the surface's crest lies beyond the rim, so a slip or roll takes
+        // the contact off). A flat face tilted within the cone also meets the pad at its rim, but
+        // the squeeze turns it flat against the pad instead.
+        let off_line = |p: P3| {
+            let q = sub(p, c1);
+            norm(sub(q, scale(d, dot(q, d))))
+        };
+        let normal_at = |surface: &[(P3, P3)], c: P3| {
+            surface
+                .iter()
+                .min_by(|a, b| norm(sub(a.0, c)).total_cmp(&norm(sub(b.0, c))))
+                .map_or(c, |s| s.1)
+        };
+        let pad_offset = [off_line(j1.centroid), off_line(j2.centroid)];
+        let pad_turn_deg = [
+            angle_deg(j1.normal, normal_at(surfaces[0], c1)),
+            angle_deg(j2.normal, normal_at(surfaces[1], c2)),
+        ];
+        let on_pad = self.pad_width / 2.0 - self.slip;
+        let off_pad = (0..2).any(|k| pad_offset[k] > on_pad && pad_turn_deg[k] > PAD_TURN_DEG);
         let outwardness = 0.5 * (dot(d, j2.normal) - dot(d, j1.normal));
         if width < self.d_min {
             v |= Violations::TOO_CLOSE;
@@ -339,7 +378,7 @@ impl ContactMechanics {
         if squeeze.iter().chain(&line).any(|&a| a.is_nan() || a > cone) {
             v |= Violations::FRICTION;
         }
-        if slip.iter().any(|&a| a.is_nan() || a > cone) {
+        if slip.iter().any(|&a| a.is_nan() || a > cone) || off_pad {
             v |= Violations::UNSTABLE;
         }
         let g = MechanicsGeometry {
@@ -347,6 +386,8 @@ impl ContactMechanics {
             squeeze_deg: squeeze,
             line_deg: line,
             slip_deg: slip,
+            pad_offset,
+            pad_turn_deg,
             contacts: [j1.point, j2.point],
             normals: [j1.normal, j2.normal],
             outwardness,
@@ -371,7 +412,7 @@ impl Violations {
     /// friction cone (see [`ContactMechanics`]).
     pub const FRICTION: Self = Self(64);
     /// Mechanics labels: a slip of [`ContactMechanics::slip`] along the surface takes the normal
-    /// out of the friction cone (edges, corners, tight crests).
+    /// out of the friction cone (edges, corners, tight crests), or off the pad.
     pub const UNSTABLE: Self = Self(128);
     pub const ALL: [(Self, &'static str); 8] = [
         (Self::TOO_CLOSE, "too_close"),
@@ -472,5 +513,69 @@ mod tests {
         };
         assert!(bad.validate().is_err());
         assert!(GraspConstraints::default().validate().is_ok());
+    }
+    /// A 75 mm can (axis z) gripped along the chord `y = offset`: each jaw's surface is the can's
+    /// side within 15 mm of its contact, sampled every 0.5 mm.
+    fn can_chord(offset: f32) -> (Violations, MechanicsGeometry) {
+        let r = 0.0375f32;
+        let x = (r * r - offset * offset).sqrt();
+        let side = |sign: f32| -> Vec<(P3, P3)> {
+            let c = [sign * x, offset, 0.0];
+            let mut s = Vec::new();
+            for i in 0..720 {
+                let a = i as f32 / 720.0 * std::f32::consts::TAU;
+                for k in -30..=30 {
+                    let p = [r * a.cos(), r * a.sin(), k as f32 * 0.0005];
+                    if norm(sub(p, c)) <= 0.015 {
+                        s.push((p, [a.cos(), a.sin(), 0.0]));
+                    }
+                }
+            }
+            s
+        };
+        let (a, b) = (side(-1.0), side(1.0));
+        ContactMechanics::default().evaluate([&a, &b], [-x, offset, 0.0], [x, offset, 0.0])
+    }
+
+    #[test]
+    fn a_can_gripped_off_centre_rolls_off_the_pads_and_a_tilted_face_does_not() {
+        // Through the axis the pads press at their centres.
+        let (v, g) = can_chord(0.0);
+        assert_eq!(v, Violations::NONE, "{g:?}");
+        assert!(g.pad_offset.iter().all(|&o| o < 0.001), "{g:?}");
+        // 14 mm off the axis the can's crest lies beyond the 10 mm pad: the pads press near their
+        // rim (the 0.5 mm compliance region centred 8.1 mm out), within the cone (9°), on a
+        // surface that turns 13° under the pad: a 2 mm slip or roll takes the contact off.
+        let (v, g) = can_chord(0.014);
+        assert_eq!(v, Violations::UNSTABLE, "{g:?}");
+        assert!(g.pad_offset.iter().all(|&o| o > 0.008), "{g:?}");
+        assert!(g.squeeze_deg.iter().all(|&a| a < 10.0), "{g:?}");
+        assert!(g.pad_turn_deg.iter().all(|&a| a > 10.0), "{g:?}");
+        // 5 mm off the axis the crest is well inside the pad.
+        let (v, g) = can_chord(0.005);
+        assert_eq!(v, Violations::NONE, "{g:?}");
+        // Two flat faces, one tilted 15°: its pad presses at the rim too, but the face does not
+        // turn under the pad (the squeeze turns the object flat against it).
+        let tilt = 15f32.to_radians();
+        let n1 = [-tilt.cos(), tilt.sin(), 0.0];
+        let (t, u) = ([tilt.sin(), tilt.cos(), 0.0], [0.0, 0.0, 1.0]);
+        let face = |origin: P3, n: P3, t: P3| -> Vec<(P3, P3)> {
+            let mut s = Vec::new();
+            for i in -30..=30 {
+                for j in -30..=30 {
+                    let p = add(
+                        origin,
+                        add(scale(t, i as f32 * 0.0005), scale(u, j as f32 * 0.0005)),
+                    );
+                    s.push((p, n));
+                }
+            }
+            s
+        };
+        let a = face([0.0; 3], n1, t);
+        let b = face([0.05, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        let (v, g) = ContactMechanics::default().evaluate([&a, &b], [0.0; 3], [0.05, 0.0, 0.0]);
+        assert_eq!(v, Violations::NONE, "{g:?}");
+        assert!(g.pad_offset[0] > 0.008 && g.pad_turn_deg[0] < 1.0, "{g:?}");
     }
 }
