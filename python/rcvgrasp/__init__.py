@@ -128,6 +128,7 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
            patch_mode: str = "extent", all_pairs: bool = False,
            voxel_mm: float = 1.0, keep_outliers: bool = False,
            crop: Optional[Sequence[float]] = None, remove_plane_mm: Optional[float] = None,
+           support_plane: Optional[Sequence[float]] = None,
            frame: str = "input") -> Grasps:
     """Ranked, collision-checked grasps on a cloud, as ``rcvgrasp detect`` finds them.
 
@@ -139,7 +140,8 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
     :class:`Gripper`; ``scorer`` ``"model"`` or ``"analytic"``; ``model`` ``"mechanics"`` or
     ``"thesis"``; ``ranking`` ``"friction-margin"`` (scores weighted by the chance that
     friction holds) or ``"score"``; the preprocessing ``voxel_mm``, ``keep_outliers``, ``crop`` (x0, y0, z0, x1,
-    y1, z1 in metres) and ``remove_plane_mm``. Raises ``ValueError`` for a bad array (shape,
+    y1, z1 in metres), ``remove_plane_mm`` and ``support_plane`` (a, b, c, d of the known table
+    plane a x + b y + c z + d = 0 in metres, used instead of finding it). Raises ``ValueError`` for a bad array (shape,
     dtype, NaN/inf, empty) or option, ``OSError`` for an unreadable gripper or weights file.
     """
     points, normals, viewpoints, name = _cloud_parts(points, normals)
@@ -154,11 +156,17 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
         crop = [float(x) for x in crop]
         if len(crop) != 6:
             raise ValueError(f"crop needs 6 numbers (x0, y0, z0, x1, y1, z1), got {len(crop)}")
+    if support_plane is not None:
+        support_plane = [float(x) for x in support_plane]
+        if len(support_plane) != 4:
+            raise ValueError(
+                f"support_plane needs 4 numbers (a, b, c, d), got {len(support_plane)}")
     doc, rows = _native.detect(
         pts, nrm, vps, _gripper(gripper), scorer=scorer, model=model,
         weights=None if weights is None else os.fspath(weights), samples=samples, seed=seed,
         threshold=threshold, top=top, pairing=pairing, ranking=ranking, sampling=sampling,
         patch_mode=patch_mode, all_pairs=all_pairs, voxel_mm=voxel_mm,
-        keep_outliers=keep_outliers, crop=crop, remove_plane_mm=remove_plane_mm, frame=frame,
+        keep_outliers=keep_outliers, crop=crop, remove_plane_mm=remove_plane_mm,
+        support_plane=support_plane, frame=frame,
         inputs=[name if isinstance(name, str) else "<array>"])
     return Grasps._from_native(doc, rows)

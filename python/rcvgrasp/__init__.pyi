@@ -81,4 +81,5 @@ def detect(points: Any, normals: Optional[_Array] = None,
            sampling: str = "fps",
            patch_mode: str = "extent", all_pairs: bool = False, voxel_mm: float = 1.0,
            keep_outliers: bool = False, crop: Optional[Sequence[float]] = None,
-           remove_plane_mm: Optional[float] = None, frame: str = "input") -> Grasps: ...
+           remove_plane_mm: Optional[float] = None,
+           support_plane: Optional[Sequence[float]] = None, frame: str = "input") -> Grasps: ...

@@ -56,6 +56,8 @@ def test_bad_normals_and_viewpoints():
         ({"voxel_mm": -1.0}, "voxel_mm"),
         ({"crop": [0, 0, 0, 1, 1]}, "crop needs 6 numbers"),
         ({"crop": [1, 0, 0, 0, 1, 1]}, "crop needs x0<x1"),
+        ({"support_plane": [0, 0, 1]}, "support_plane needs 4 numbers"),
+        ({"support_plane": [0, 0, 0, 1]}, "non-zero normal"),
         ({"pairing": "any"}, "unknown pairing `any`"),
         ({"ranking": "best"}, "unknown ranking `best`"),
         ({"sampling": "grid"}, "unknown sampling"),

@@ -687,3 +687,19 @@ fn crop_needs_six_numbers() {
         "--crop takes six numbers x0,y0,z0,x1,y1,z1, got 3",
     );
 }
+
+#[test]
+fn support_plane_needs_four_numbers_and_a_normal() {
+    let demo = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/demo/006_mustard_bottle.ply"
+    ));
+    refused(
+        &detect(&demo, &["--support-plane", "0,0,1"]),
+        "--support-plane takes four numbers a,b,c,d (a x + b y + c z + d = 0), got 3",
+    );
+    refused(
+        &detect(&demo, &["--support-plane", "0,0,0,-0.1"]),
+        "non-zero normal",
+    );
+}

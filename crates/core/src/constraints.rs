@@ -352,17 +352,14 @@ impl ContactMechanics {
             let q = sub(p, c1);
             norm(sub(q, scale(d, dot(q, d))))
         };
-        let normal_at = |surface: &[(P3, P3)], c: P3| {
+        let turn = |j: &JawContact, surface: &[(P3, P3)], c: P3| {
             surface
                 .iter()
                 .min_by(|a, b| norm(sub(a.0, c)).total_cmp(&norm(sub(b.0, c))))
-                .map_or(c, |s| s.1)
+                .map_or(0.0, |s| angle_deg(j.normal, s.1))
         };
         let pad_offset = [off_line(j1.centroid), off_line(j2.centroid)];
-        let pad_turn_deg = [
-            angle_deg(j1.normal, normal_at(surfaces[0], c1)),
-            angle_deg(j2.normal, normal_at(surfaces[1], c2)),
-        ];
+        let pad_turn_deg = [turn(&j1, surfaces[0], c1), turn(&j2, surfaces[1], c2)];
         let on_pad = self.pad_width / 2.0 - self.slip;
         let off_pad = (0..2).any(|k| pad_offset[k] > on_pad && pad_turn_deg[k] > PAD_TURN_DEG);
         let outwardness = 0.5 * (dot(d, j2.normal) - dot(d, j1.normal));
@@ -514,6 +511,7 @@ mod tests {
         assert!(bad.validate().is_err());
         assert!(GraspConstraints::default().validate().is_ok());
     }
+
     /// A 75 mm can (axis z) gripped along the chord `y = offset`: each jaw's surface is the can's
     /// side within 15 mm of its contact, sampled every 0.5 mm.
     fn can_chord(offset: f32) -> (Violations, MechanicsGeometry) {

@@ -131,6 +131,12 @@ pub struct Args {
     /// plane stays an obstacle: no gripper part may cross it.
     #[arg(long)]
     pub remove_plane_mm: Option<f32>,
+    /// The table plane when you know it: a,b,c,d of a x + b y + c z + d = 0 in the cloud's frame
+    /// (metres, after --extrinsic). Used instead of finding the table (which fails when the camera
+    /// is at table height and sees no table top); its points (within --remove-plane-mm, default
+    /// 5) and those beyond it are removed, and on a single view it stays an obstacle.
+    #[arg(long, value_delimiter = ',', num_args = 1, allow_hyphen_values = true)]
+    pub support_plane: Option<Vec<f32>>,
     /// One view (hidden sides hypothesised by mirror symmetry, marked in the output) or several.
     #[arg(long, value_enum, default_value = "auto")]
     pub views: ViewsArg,
@@ -264,6 +270,12 @@ pub fn options(a: &Args) -> DetectOptions {
             .filter(|v| v.len() == 6)
             .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]),
         remove_plane_mm: a.remove_plane_mm,
+        // `run` refuses any other count than four.
+        support_plane: a
+            .support_plane
+            .as_ref()
+            .filter(|v| v.len() == 4)
+            .map(|v| [v[0], v[1], v[2], v[3]]),
         views: a.views.into(),
         completion: !a.no_completion,
     }
@@ -383,6 +395,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         anyhow::bail!(
             "--crop takes six numbers x0,y0,z0,x1,y1,z1, got {}",
             c.len()
+        );
+    }
+    if let Some(p) = a.support_plane.as_ref().filter(|p| p.len() != 4) {
+        anyhow::bail!(
+            "--support-plane takes four numbers a,b,c,d (a x + b y + c z + d = 0), got {}",
+            p.len()
         );
     }
     let gripper = Gripper::load(&a.gripper)?;

@@ -44,6 +44,7 @@ pub fn run(
     };
     let methods = [
         SingleMethod::Scorer(model),
+        SingleMethod::ScorerTableGiven(model),
         SingleMethod::AntipodalObserved,
         SingleMethod::AntipodalCompleted,
     ];

@@ -383,6 +383,41 @@ pub fn remove_plane_ransac(
     (rest, Some(plane))
 }
 
+/// The table the user knows (`[a, b, c, d]`, `a x + b y + c z + d = 0`, any scale): its normal made
+/// unit and turned toward the first viewpoint (else toward the points), and the cloud without the
+/// points within `distance` of it or beyond it. For views where RANSAC cannot find the table, such
+/// as a camera at table height that gets no return from the table top. `None` for a plane with a
+/// zero or non-finite normal.
+pub fn remove_given_plane(
+    cloud: &PointCloud,
+    plane: [f32; 4],
+    distance: f32,
+) -> Option<(PointCloud, [f32; 4])> {
+    let n = norm([plane[0], plane[1], plane[2]]);
+    if !(n.is_finite() && n > 0.0 && plane[3].is_finite()) {
+        return None;
+    }
+    let mut plane = plane.map(|v| v / n);
+    let side = |p: &P3| dot([plane[0], plane[1], plane[2]], *p) + plane[3];
+    let toward = match cloud.viewpoints.iter().find(|v| is_finite3(v)) {
+        Some(v) => side(v),
+        None => cloud
+            .points
+            .iter()
+            .filter(|p| is_finite3(p))
+            .map(side)
+            .sum(),
+    };
+    if toward < 0.0 {
+        plane = plane.map(|v| -v);
+    }
+    let side = |p: &P3| dot([plane[0], plane[1], plane[2]], *p) + plane[3];
+    let keep: Vec<usize> = (0..cloud.points.len())
+        .filter(|&i| is_finite3(&cloud.points[i]) && side(&cloud.points[i]) > distance)
+        .collect();
+    Some((subset(cloud, &keep), plane))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -674,5 +709,24 @@ mod tests {
             c.points.len()
         );
         assert!(!rest.points.is_empty());
+    }
+    #[test]
+    fn a_given_plane_removes_its_points_and_those_beyond_it_and_faces_the_camera() {
+        let cloud = PointCloud {
+            points: vec![
+                [0.0, 0.0, 0.002], // on the table (within 5 mm)
+                [0.0, 0.0, -0.02], // under it
+                [0.0, 0.0, 0.03],  // an object
+                [0.1, 0.0, 0.006], // just above the band
+            ],
+            normals: None,
+            viewpoints: vec![[0.0, -0.5, 0.3]],
+        };
+        // Given upside down and at another scale: turned toward the camera and made unit.
+        let (c, p) = remove_given_plane(&cloud, [0.0, 0.0, -2.0, 0.0], 0.005).unwrap();
+        assert_eq!(p, [0.0, 0.0, 1.0, 0.0]);
+        assert_eq!(c.points, vec![[0.0, 0.0, 0.03], [0.1, 0.0, 0.006]]);
+        assert!(remove_given_plane(&cloud, [0.0, 0.0, 0.0, 1.0], 0.005).is_none());
+        assert!(remove_given_plane(&cloud, [0.0, f32::NAN, 1.0, 0.0], 0.005).is_none());
     }
 }

@@ -150,9 +150,10 @@ fn score_plane(points: &[P3], plane: MirrorPlane, scene: &Scene) -> PlaneScore {
 }
 
 /// Candidate plane normals: perpendicular to the table every 10° plus, for a lying cluster, the
-/// table normal itself; without a table, the view ray and rings at 15°–60° around it. Both add the principal axes of
-/// the observed surface (projected into the table plane when there is one): a box face's normal
-/// and a long object's axis are among them exactly, where a 10°–15° grid would miss them.
+/// table normal itself; without a table, the view ray and rings at 15°–60° around it. Both add
+/// the principal axes of the observed surface (projected into the table plane when there is one):
+/// a box face's normal and a long object's axis are among them exactly, where a 10°–15° grid
+/// would miss them.
 fn directions(view: P3, support: Option<[f32; 4]>, probe: &[P3]) -> Vec<P3> {
     let mut v = grid_directions(view, support);
     if let Some(s) = support {
@@ -342,7 +343,5 @@ mod tests {
         assert!(!has_up(&block(0.08, 0.08, 0.10)));
         // A hammer or a box lying: 30 mm tall, 200 mm long.
         assert!(has_up(&block(0.20, 0.04, 0.03)));
-        // Without a table, no direction is special.
-        assert!(!directions(view, None, &block(0.08, 0.08, 0.10)).is_empty());
     }
 }

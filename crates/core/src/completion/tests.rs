@@ -4,7 +4,7 @@
 use crate::cloud::PointCloud;
 use crate::constraints::GraspConstraints;
 use crate::detect::gripper::Gripper;
-use crate::detect::pipeline::{detect, DetectConfig, Preprocess};
+use crate::detect::pipeline::{detect, DetectConfig, Grasp, Preprocess};
 use crate::detect::pose::gripper_boxes;
 use crate::detect::views::prepare;
 use crate::geometry::{dot, sub, P3};
@@ -82,6 +82,24 @@ fn the_hidden_faces_of_a_box_are_hypothesised_on_the_box_with_outward_normals() 
     assert!(facing_camera * 10 < hyp.len(), "{facing_camera}");
 }
 
+/// Every corner of every grasp's gripper boxes lies on or above the table `z = 0`.
+fn assert_above_the_table(grasps: &[Grasp], g: &Gripper) {
+    for gr in grasps {
+        let axes = [0, 1, 2].map(|c| [gr.rotation[0][c], gr.rotation[1][c], gr.rotation[2][c]]);
+        for (lo, hi) in gripper_boxes(g, gr.width) {
+            for k in 0..8 {
+                let l = [
+                    if k & 1 == 0 { lo[0] } else { hi[0] },
+                    if k & 2 == 0 { lo[1] } else { hi[1] },
+                    if k & 4 == 0 { lo[2] } else { hi[2] },
+                ];
+                let z = gr.position[2] + (0..3).map(|a| axes[a][2] * l[a]).sum::<f32>();
+                assert!(z >= -1e-4, "a gripper corner {z} below the table");
+            }
+        }
+    }
+}
+
 #[test]
 fn one_view_of_a_box_gives_grasps_on_the_completed_side_that_clear_the_table() {
     let g = Gripper::load("piper").unwrap();
@@ -102,23 +120,44 @@ fn one_view_of_a_box_gives_grasps_on_the_completed_side_that_clear_the_table() {
     for gr in &d.grasps {
         assert_eq!(gr.cluster, Some(0));
         assert!(gr.gripper_unobserved_fraction.is_some());
-        let axes = [0, 1, 2].map(|c| [gr.rotation[0][c], gr.rotation[1][c], gr.rotation[2][c]]);
-        for (lo, hi) in gripper_boxes(&g, gr.width) {
-            for k in 0..8 {
-                let l = [
-                    if k & 1 == 0 { lo[0] } else { hi[0] },
-                    if k & 2 == 0 { lo[1] } else { hi[1] },
-                    if k & 4 == 0 { lo[2] } else { hi[2] },
-                ];
-                let z = gr.position[2] + (0..3).map(|a| axes[a][2] * l[a]).sum::<f32>();
-                assert!(z >= -1e-4, "a gripper corner {z} below the table");
-            }
-        }
     }
+    assert_above_the_table(&d.grasps, &g);
     // The observed surface alone holds no antipodal pair: no grasp, or only ones whose contacts
     // are both observed (never a hypothesised one).
     cfg.completion = false;
     let d = detect(view(), &spec, &g, &scorer, &cfg).unwrap();
     assert!(d.grasps.iter().all(|gr| gr.contacts_observed == [true; 2]));
     assert_eq!(d.stats.hypothesised_points, 0);
+}
+
+#[test]
+fn a_view_from_table_height_keeps_the_given_table() {
+    // At 0° elevation the far table is beyond the sensor's grazing dropout and only a strip in
+    // front of the box returns: told the table, detection keeps exactly it and stays above it.
+    let b = box_mesh(CENTRE, HALF);
+    let (cloud, table) = single_view_cloud(&b, &SensorSetup::default(), 0.0, 40.0, 0).unwrap();
+    let g = Gripper::load("piper").unwrap();
+    let spec = PatchSpec::default();
+    let scorer = AnalyticScorer::new(spec, GraspConstraints::default());
+    let given = detect(
+        cloud,
+        &spec,
+        &g,
+        &scorer,
+        &DetectConfig {
+            preprocess: Preprocess {
+                support_plane: Some(table.map(|v| v * 3.0)),
+                ..preprocess()
+            },
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let kept = given.single_view.as_ref().unwrap().support_plane.unwrap();
+    assert!(
+        (0..4).all(|k| (kept[k] - table[k]).abs() < 1e-5),
+        "{kept:?} vs {table:?}"
+    );
+    assert!(!given.grasps.is_empty());
+    assert_above_the_table(&given.grasps, &g);
 }

@@ -42,6 +42,10 @@ pub struct DetectOptions {
     pub crop: Option<[f32; 6]>,
     /// Remove the dominant plane with this inlier distance (mm).
     pub remove_plane_mm: Option<f32>,
+    /// The table plane `a x + b y + c z + d = 0` in the cloud's frame (metres), when known (a
+    /// calibrated workspace): used instead of finding it, its points and those beyond it removed,
+    /// and kept as an obstacle on single views.
+    pub support_plane: Option<[f32; 4]>,
     /// One view (hidden side hypothesised) or several.
     pub views: Views,
     /// With a single view: complete the hidden side (off: observed pairs only).
@@ -65,6 +69,7 @@ impl Default for DetectOptions {
             keep_outliers: false,
             crop: None,
             remove_plane_mm: None,
+            support_plane: None,
             views: Views::Auto,
             completion: true,
         }
@@ -104,6 +109,15 @@ impl DetectOptions {
                 )));
             }
         }
+        if let Some(p) = self.support_plane {
+            let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+            if !(p.iter().all(|v| v.is_finite()) && n > 1e-6) {
+                return Err(CoreError::Config(format!(
+                    "support_plane needs a, b, c, d (a x + b y + c z + d = 0, metres) with a \
+                     non-zero normal (a, b, c), got {p:?}"
+                )));
+            }
+        }
         let crop = match self.crop {
             Some(v) if v.iter().any(|x| !x.is_finite()) => {
                 return Err(CoreError::Config(format!(
@@ -124,6 +138,7 @@ impl DetectOptions {
                 outliers: (!self.keep_outliers).then_some((16, 2.5)),
                 crop,
                 remove_plane: self.remove_plane_mm.map(|d| d / 1000.0),
+                support_plane: self.support_plane,
                 ..Default::default()
             },
             samples: self.samples,

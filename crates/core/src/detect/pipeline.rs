@@ -11,7 +11,7 @@ use super::sampling::{sample_centres, Sampling};
 use super::views::{self, Mode, SingleView, SingleViewSummary, Views};
 use crate::cloud::index::CloudIndex;
 use crate::cloud::preprocess::{
-    crop_box, estimate_normals, estimate_normals_at, remove_plane_ransac,
+    crop_box, estimate_normals, estimate_normals_at, remove_given_plane, remove_plane_ransac,
     remove_statistical_outliers, voxel_downsample,
 };
 use crate::cloud::PointCloud;
@@ -35,7 +35,15 @@ pub struct Preprocess {
     pub crop: Option<(P3, P3)>,
     /// Remove the dominant plane (table) with this RANSAC inlier distance (m).
     pub remove_plane: Option<f32>,
+    /// The table, when the user knows it (`[a, b, c, d]` in the cloud's frame): used instead of
+    /// RANSAC, its points (within `remove_plane`, else [`GIVEN_PLANE_BAND`]) and those beyond it
+    /// removed.
+    pub support_plane: Option<[f32; 4]>,
 }
+
+/// Band (m) removed around a given table plane when no `remove_plane` distance is set: 5 mm,
+/// about 5σ of a near-range depth sensor's noise at 0.5 m.
+pub const GIVEN_PLANE_BAND: f32 = 0.005;
 
 impl Preprocess {
     /// [`Preprocess::geometry`], then normals at every point where the input had none.
@@ -50,11 +58,21 @@ impl Preprocess {
 
     /// Crop, down-sample, remove outliers and the table.
     pub fn geometry(&self, cloud: PointCloud, seed: u64) -> PointCloud {
-        let mut c = self.geometry_keeping_plane(cloud);
-        if let Some(d) = self.remove_plane {
-            c = remove_plane_ransac(&c, d, 500, seed).0;
+        let c = self.geometry_keeping_plane(cloud);
+        self.remove_table(c, seed).0
+    }
+
+    /// The cloud without its table and the table plane (normal toward the viewpoint): the given
+    /// plane when there is one, else RANSAC's when `remove_plane` is set.
+    pub fn remove_table(&self, c: PointCloud, seed: u64) -> (PointCloud, Option<[f32; 4]>) {
+        match (self.support_plane, self.remove_plane) {
+            (Some(p), band) => match remove_given_plane(&c, p, band.unwrap_or(GIVEN_PLANE_BAND)) {
+                Some((c, p)) => (c, Some(p)),
+                None => (c, None),
+            },
+            (None, Some(d)) => remove_plane_ransac(&c, d, 500, seed),
+            (None, None) => (c, None),
         }
-        c
     }
 
     /// Crop, down-sample and remove outliers (the single-view path removes the table itself,
@@ -82,6 +100,7 @@ impl Default for Preprocess {
             normal_k: 30,
             crop: None,
             remove_plane: None,
+            support_plane: None,
         }
     }
 }

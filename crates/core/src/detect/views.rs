@@ -15,7 +15,7 @@
 //! The rest of the pipeline then runs on the completed cloud, as on a two-sided one; pairs stay
 //! within one object, and each grasp says which of its contacts were observed.
 use super::pipeline::Preprocess;
-use crate::cloud::preprocess::{estimate_normals, remove_plane_ransac};
+use crate::cloud::preprocess::estimate_normals;
 use crate::cloud::segmentation::{euclidean_clusters, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS};
 use crate::cloud::PointCloud;
 use crate::completion::{complete_cluster, ClusterCompletion, RangeImage, Scene};
@@ -124,10 +124,7 @@ pub fn prepare(
     let image = RangeImage::new(&c.points, viewpoint).ok_or_else(|| {
         CoreError::Input("0 grasps: no point of the view lies in front of its viewpoint".into())
     })?;
-    let (c, support) = match pre.remove_plane {
-        Some(d) => remove_plane_ransac(&c, d, 500, seed),
-        None => (c, None),
-    };
+    let (c, support) = pre.remove_table(c, seed);
     let clusters = euclidean_clusters(&c.points, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS);
     if clusters.is_empty() {
         return Err(CoreError::Input(format!(

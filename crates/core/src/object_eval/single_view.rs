@@ -28,6 +28,9 @@ use std::time::Instant;
 pub enum SingleMethod<'a> {
     /// `detect` (single-view path) with this scorer.
     Scorer(&'a dyn PairScorer),
+    /// The same, told the true table plane (`--support-plane`, a calibrated workspace) instead of
+    /// finding it.
+    ScorerTableGiven(&'a dyn PairScorer),
     /// The antipodal sampler on the observed surface only.
     AntipodalObserved,
     /// The antipodal sampler on the completed cloud `detect` builds.
@@ -38,6 +41,7 @@ impl SingleMethod<'_> {
     pub fn name(&self) -> String {
         match self {
             SingleMethod::Scorer(s) => s.name().to_string(),
+            SingleMethod::ScorerTableGiven(s) => format!("{} (table given)", s.name()),
             SingleMethod::AntipodalObserved => "antipodal (observed only)".into(),
             SingleMethod::AntipodalCompleted => "antipodal (completed)".into(),
         }
@@ -107,7 +111,9 @@ pub fn single_view_grasps(
         ..cfg.clone()
     };
     match method {
-        SingleMethod::Scorer(s) => Ok(detect(cloud.clone(), spec, gripper, *s, &cfg)?.grasps),
+        SingleMethod::Scorer(s) | SingleMethod::ScorerTableGiven(s) => {
+            Ok(detect(cloud.clone(), spec, gripper, *s, &cfg)?.grasps)
+        }
         SingleMethod::AntipodalObserved | SingleMethod::AntipodalCompleted => {
             let Mode::Single { viewpoint, assumed } = cfg.views.resolve(cloud)? else {
                 return Err(CoreError::Input("not a single view".into()));
@@ -190,6 +196,11 @@ pub fn evaluate_single_view(
         seconds: 0.0,
         error: None,
     };
+    let mut cfg = cfg.clone();
+    if matches!(method, SingleMethod::ScorerTableGiven(_)) {
+        cfg.preprocess.support_plane = Some(plane);
+    }
+    let cfg = &cfg;
     let judged =
         single_view_grasps(cloud, method, spec, gripper, cfg, HEADLINE_MU).and_then(|gs| {
             row.seconds = start.elapsed().as_secs_f64();

@@ -1,5 +1,6 @@
 //! `POST /detect` query parameters: `detect`'s flags under their library names
-//! (`?gripper=franka&samples=150&crop=x0,y0,z0,x1,y1,z1`), checked by the library.
+//! (`?gripper=franka&samples=150&crop=x0,y0,z0,x1,y1,z1&support_plane=a,b,c,d`), checked by the
+//! library.
 use super::body::Format;
 use super::error::ApiError;
 use rcvgrasp_core::cloud::io::{LoadOptions, Units};
@@ -28,6 +29,8 @@ pub struct Params {
     /// `x0,y0,z0,x1,y1,z1` in metres.
     pub crop: Option<String>,
     pub remove_plane_mm: Option<f32>,
+    /// `a,b,c,d` of the table plane `a x + b y + c z + d = 0` in metres.
+    pub support_plane: Option<String>,
     /// `m`, `mm` or `auto` (the default, as `detect`), for the file formats.
     pub units: Option<String>,
     pub mesh_samples: Option<usize>,
@@ -47,6 +50,20 @@ fn bad(e: rcvgrasp_core::CoreError) -> ApiError {
     ApiError::bad_request(e.to_string())
 }
 
+/// `N` comma-separated numbers of the parameter `name`, when given.
+fn numbers<const N: usize>(name: &str, s: Option<&str>) -> Result<Option<[f32; N]>, ApiError> {
+    let Some(s) = s else { return Ok(None) };
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| ApiError::bad_request(format!("{name} `{s}`: not numbers")))?;
+    let v: [f32; N] = v.try_into().map_err(|v: Vec<f32>| {
+        ApiError::bad_request(format!("{name} needs {N} numbers, got {}", v.len()))
+    })?;
+    Ok(Some(v))
+}
+
 impl Params {
     pub fn check(self, default_gripper: &Gripper) -> Result<Request, ApiError> {
         let gripper = match &self.gripper {
@@ -60,20 +77,8 @@ impl Params {
             })?,
         };
         let d = DetectOptions::default();
-        let crop = match &self.crop {
-            None => None,
-            Some(s) => {
-                let v: Vec<f32> = s
-                    .split(',')
-                    .map(|x| x.trim().parse::<f32>())
-                    .collect::<Result<_, _>>()
-                    .map_err(|_| ApiError::bad_request(format!("crop `{s}`: not numbers")))?;
-                let v: [f32; 6] = v.try_into().map_err(|v: Vec<f32>| {
-                    ApiError::bad_request(format!("crop needs 6 numbers, got {}", v.len()))
-                })?;
-                Some(v)
-            }
-        };
+        let crop = numbers::<6>("crop", self.crop.as_deref())?;
+        let support_plane = numbers::<4>("support_plane", self.support_plane.as_deref())?;
         let detect = DetectOptions {
             samples: self.samples.unwrap_or(d.samples),
             sampling: match &self.sampling {
@@ -100,6 +105,7 @@ impl Params {
             keep_outliers: self.keep_outliers.unwrap_or(d.keep_outliers),
             crop,
             remove_plane_mm: self.remove_plane_mm,
+            support_plane,
             views: d.views,
             completion: d.completion,
         };
@@ -166,6 +172,20 @@ mod tests {
                     ..Default::default()
                 },
                 "6 numbers",
+            ),
+            (
+                Params {
+                    support_plane: Some("0,0,1".into()),
+                    ..Default::default()
+                },
+                "support_plane needs 4 numbers",
+            ),
+            (
+                Params {
+                    support_plane: Some("0,0,0,1".into()),
+                    ..Default::default()
+                },
+                "non-zero normal",
             ),
             (
                 Params {
