@@ -53,6 +53,13 @@ pub const MAX_VIOLATION: f32 = 0.25;
 pub const MIN_HIDDEN: f32 = 0.25;
 /// Points of a cluster used to score each candidate plane (spread by stride).
 const SCORE_POINTS: usize = 1500;
+/// Points of the first, coarse scoring of every plane; only the planes it cannot rule out are
+/// scored again on [`SCORE_POINTS`].
+const COARSE_POINTS: usize = 300;
+/// How far (share of points) a plane's coarse violation may exceed the coarse fewest, or its
+/// coarse hidden share fall short of [`MIN_HIDDEN`], and the plane still be re-scored: 0.08, over
+/// three standard errors of a share near 0.2 measured on 300 points.
+const COARSE_MARGIN: f32 = 0.08;
 /// Plane directions tried: every 10° about the table normal, or within 60° of the view ray.
 const AZIMUTH_STEP_DEG: f32 = 10.0;
 /// Height-to-width ratio below which a cluster on a table counts as lying, so that a mirror plane
@@ -225,16 +232,15 @@ fn grid_directions(view: P3, support: Option<[f32; 4]>) -> Vec<P3> {
 }
 
 /// Every candidate plane for the cluster `points` (offsets across the cluster's extent along each
-/// direction, in steps of 1 mm or 1/64 of the extent), scored.
-pub fn candidate_planes(points: &[P3], scene: &Scene) -> Vec<PlaneScore> {
+/// direction, in steps of 1 mm or 1/64 of the extent).
+pub fn candidate_planes(points: &[P3], scene: &Scene) -> Vec<MirrorPlane> {
     if points.is_empty() {
         return Vec::new();
     }
-    let step = (points.len() / SCORE_POINTS).max(1);
-    let probe: Vec<P3> = points.iter().step_by(step).copied().collect();
+    let probe = spread(points, SCORE_POINTS);
     let centroid = crate::geometry::mean(probe.iter().copied());
     let view = normalize(sub(centroid, scene.image.viewpoint));
-    let planes: Vec<MirrorPlane> = directions(view, scene.support, &probe)
+    directions(view, scene.support, &probe)
         .into_iter()
         .flat_map(|m| {
             let (lo, hi) = probe.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
@@ -248,17 +254,58 @@ pub fn candidate_planes(points: &[P3], scene: &Scene) -> Vec<PlaneScore> {
                 offset: lo + k as f32 * ds,
             })
         })
-        .collect();
-    // ~1 500 planes, each judged independently: in parallel, in the same order.
-    planes
-        .into_par_iter()
-        .map(|plane| score_plane(&probe, plane, scene))
         .collect()
 }
 
-/// [`choose_plane`] over [`candidate_planes`].
+/// About `n` of `points`, spread by stride.
+fn spread(points: &[P3], n: usize) -> Vec<P3> {
+    let step = (points.len() / n).max(1);
+    points.iter().step_by(step).copied().collect()
+}
+
+/// `planes` scored on `probe`, each independently: in parallel, in the same order.
+fn score_planes(planes: &[MirrorPlane], probe: &[P3], scene: &Scene) -> Vec<PlaneScore> {
+    planes
+        .par_iter()
+        .map(|&plane| score_plane(probe, plane, scene))
+        .collect()
+}
+
+/// [`choose_plane`] over [`candidate_planes`], each scored on [`SCORE_POINTS`] of the cluster.
+/// The 1 200–4 400 candidates are first scored on [`COARSE_POINTS`]; a plane is dropped there
+/// only when its violations exceed the coarse fewest, or its hidden share falls short of
+/// [`MIN_HIDDEN`], by more than [`COARSE_MARGIN`]. When no re-scored plane is acceptable (the
+/// cluster will not be completed), every plane is scored, so the plane reported is the same too.
+/// Tested to choose the same planes as [`select_plane_exhaustive`].
 pub fn select_plane(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
-    choose_plane(&candidate_planes(points, scene))
+    let planes = candidate_planes(points, scene);
+    let coarse = score_planes(&planes, &spread(points, COARSE_POINTS), scene);
+    let possible = |s: &PlaneScore| s.hidden >= MIN_HIDDEN - COARSE_MARGIN;
+    let fewest = coarse
+        .iter()
+        .filter(|s| possible(s))
+        .map(|s| s.violation)
+        .fold(f32::MAX, f32::min);
+    let finalists: Vec<MirrorPlane> = coarse
+        .iter()
+        .filter(|s| possible(s) && s.violation <= fewest + VIOLATION_SLACK + COARSE_MARGIN)
+        .map(|s| s.plane)
+        .collect();
+    match choose_plane(&score_planes(
+        &finalists,
+        &spread(points, SCORE_POINTS),
+        scene,
+    )) {
+        Some(p) if p.acceptable() => Some(p),
+        _ => select_plane_exhaustive(points, scene),
+    }
+}
+
+/// [`choose_plane`] over every candidate scored on [`SCORE_POINTS`]: the reference
+/// [`select_plane`] must agree with.
+pub fn select_plane_exhaustive(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
+    let planes = candidate_planes(points, scene);
+    choose_plane(&score_planes(&planes, &spread(points, SCORE_POINTS), scene))
 }
 
 /// The plane the module doc selects, or, when none is acceptable, the one with the fewest

@@ -161,3 +161,38 @@ fn a_view_from_table_height_keeps_the_given_table() {
     assert!(!given.grasps.is_empty());
     assert_above_the_table(&given.grasps, &g);
 }
+
+#[test]
+fn the_coarse_plane_search_chooses_what_scoring_every_plane_chooses() {
+    use super::symmetry::{select_plane, select_plane_exhaustive, Scene};
+    use super::visibility::RangeImage;
+    use crate::cloud::preprocess::remove_plane_ransac;
+    use crate::mechanics::primitives::icosphere;
+    let setup = SensorSetup::default();
+    let shapes = [
+        box_mesh(CENTRE, HALF),
+        box_mesh([0.0, 0.0, 0.015], [0.09, 0.02, 0.015]),
+        icosphere([0.0, 0.0, 0.04], 0.04, 3),
+    ];
+    let mut compared = 0;
+    for mesh in &shapes {
+        for (e, a) in [(0.0, 10.0), (30.0, 40.0), (60.0, 75.0), (30.0, 160.0)] {
+            let (c, _) = single_view_cloud(mesh, &setup, e, a, 1).unwrap();
+            let v = c.viewpoints[0];
+            let image = RangeImage::new(&c.points, v).unwrap();
+            for support in [true, false] {
+                let (rest, plane) = remove_plane_ransac(&c, 0.005, 500, 0);
+                let scene = Scene {
+                    image: &image,
+                    support: if support { plane } else { None },
+                    tol: 0.005,
+                };
+                let fast = select_plane(&rest.points, &scene);
+                let full = select_plane_exhaustive(&rest.points, &scene);
+                assert_eq!(fast, full, "elevation {e}, azimuth {a}, table {support}");
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 24);
+}
