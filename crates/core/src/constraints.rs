@@ -176,9 +176,11 @@ impl Default for ContactMechanics {
 }
 
 /// How far (degrees) the surface must turn between the closing line and a pressed region near the
-/// pad's rim for the contact to count as off the pad: 5°, above the normal scatter of a flat face
-/// under the generator's waves and bending, far below the 13° of a 75 mm can gripped 14 mm off
-/// its axis.
+/// pad's rim for the contact to count as off the pad: 5°, far below the 13° of a 75 mm can gripped
+/// 14 mm off its axis. The generator's waves tilt a face's normal by up to 5.7°, so a waved face
+/// pressed at the rim can count too: on augmented planes tilted 0–19° the rule is the only
+/// negative reason for 6.4 % of pairs (scratch count, 3 000 pairs), those with waves or the mild
+/// curvature the augmentation adds.
 pub const PAD_TURN_DEG: f32 = 5.0;
 
 /// What [`ContactMechanics::evaluate`] measured (angles in degrees, lengths in m).
