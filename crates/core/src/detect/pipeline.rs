@@ -63,7 +63,8 @@ impl Preprocess {
     }
 
     /// The cloud without its table and the table plane (normal toward the viewpoint): the given
-    /// plane when there is one, else RANSAC's when `remove_plane` is set.
+    /// plane when there is one (one with a zero normal, which `DetectOptions` refuses, removes
+    /// nothing), else RANSAC's when `remove_plane` is set.
     pub fn remove_table(&self, c: PointCloud, seed: u64) -> (PointCloud, Option<[f32; 4]>) {
         match (self.support_plane, self.remove_plane) {
             (Some(p), band) => match remove_given_plane(&c, p, band.unwrap_or(GIVEN_PLANE_BAND)) {
