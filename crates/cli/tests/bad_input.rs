@@ -31,6 +31,14 @@ fn refused(args: &[String], expect: &str) {
     );
 }
 
+/// The bundled demo cloud.
+fn demo() -> PathBuf {
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/demo/006_mustard_bottle.ply"
+    ))
+}
+
 fn detect(input: &Path, extra: &[&str]) -> Vec<String> {
     let mut v = s(&["detect", &p(input)]);
     v.extend(s(extra));
@@ -105,10 +113,7 @@ impl Fixtures {
             npy.extend(v.to_le_bytes());
         }
         let nan_npy = write(d, "nan.npy", &npy);
-        let demo = PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../assets/demo/006_mustard_bottle.ply"
-        ));
+        let demo = demo();
         let out_json = d.join("missing-folder").join("g.json");
         let side_ply = d.join("side.ply");
 
@@ -678,10 +683,7 @@ mod simulate {
 
 #[test]
 fn crop_needs_six_numbers() {
-    let demo = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../assets/demo/006_mustard_bottle.ply"
-    ));
+    let demo = demo();
     refused(
         &detect(&demo, &["--crop", "-0.1,0,0"]),
         "--crop takes six numbers x0,y0,z0,x1,y1,z1, got 3",
@@ -690,10 +692,7 @@ fn crop_needs_six_numbers() {
 
 #[test]
 fn support_plane_needs_four_numbers_and_a_normal() {
-    let demo = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../assets/demo/006_mustard_bottle.ply"
-    ));
+    let demo = demo();
     refused(
         &detect(&demo, &["--support-plane", "0,0,1"]),
         "--support-plane takes four numbers a,b,c,d (a x + b y + c z + d = 0), got 3",

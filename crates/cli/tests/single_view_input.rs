@@ -36,6 +36,24 @@ fn refused(args: &[&str], expect: &str) {
     );
 }
 
+/// Runs `detect ARGS --out g.json` (it must succeed) and returns the JSON it wrote.
+fn detect_json(args: &[&str]) -> serde_json::Value {
+    let t = tempfile::tempdir().unwrap();
+    let json = t.path().join("g.json");
+    let out = Command::new(BIN)
+        .arg("detect")
+        .args(args)
+        .args(["--out", json.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap()
+}
+
 const K: &[u8] = b"525 0 32\n0 525 24\n0 0 1\n";
 
 #[test]
@@ -122,27 +140,13 @@ fn a_real_depth_image_gives_grasps_that_say_which_contacts_were_hypothesised() {
         env!("CARGO_MANIFEST_DIR"),
         "/../../../shared/data/scenes/graspnet6dof_mustard"
     );
-    let t = tempfile::tempdir().unwrap();
-    let json = t.path().join("g.json");
-    let out = Command::new(BIN)
-        .args([
-            "detect",
-            &format!("{scene}/depth.npy"),
-            "--intrinsics",
-            &format!("{scene}/K.txt"),
-            "--remove-plane-mm",
-            "8",
-            "--out",
-            json.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let v = detect_json(&[
+        &format!("{scene}/depth.npy"),
+        "--intrinsics",
+        &format!("{scene}/K.txt"),
+        "--remove-plane-mm",
+        "8",
+    ]);
     assert_eq!(v["stats"]["views"], "single");
     assert!(v["single_view"]["support_plane"].is_array());
     let grasps = v["grasps"].as_array().unwrap();
@@ -163,25 +167,7 @@ fn a_standing_mug_seen_once_is_mirrored_upright_and_gives_grasps() {
         env!("CARGO_MANIFEST_DIR"),
         "/../../../shared/data/scenes/gpd/table_mug.pcd"
     );
-    let t = tempfile::tempdir().unwrap();
-    let json = t.path().join("g.json");
-    let out = Command::new(BIN)
-        .args([
-            "detect",
-            pcd,
-            "--remove-plane-mm",
-            "8",
-            "--out",
-            json.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let v = detect_json(&[pcd, "--remove-plane-mm", "8"]);
     let sv = &v["single_view"];
     let up: Vec<f64> = (0..3)
         .map(|k| sv["support_plane"][k].as_f64().unwrap())

@@ -243,6 +243,11 @@ fn stereo_cloud(a: &Args) -> anyhow::Result<Option<PointCloud>> {
     anyhow::bail!("--stereo needs a build with the `stereo` feature (OpenCV; see the README)")
 }
 
+/// A comma list given with exactly `N` numbers, as an array.
+fn exactly<const N: usize>(v: &Option<Vec<f32>>) -> Option<[f32; N]> {
+    v.as_deref().and_then(|v| v.try_into().ok())
+}
+
 /// The detection options of `a` as the library checks them.
 pub fn options(a: &Args) -> DetectOptions {
     DetectOptions {
@@ -263,19 +268,10 @@ pub fn options(a: &Args) -> DetectOptions {
         ranking: a.ranking.into(),
         voxel_mm: a.voxel_mm,
         keep_outliers: a.keep_outliers,
-        // `run` refuses any other count than six.
-        crop: a
-            .crop
-            .as_ref()
-            .filter(|v| v.len() == 6)
-            .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]),
+        // `run` refuses any other count than six (crop) or four (support plane).
+        crop: exactly(&a.crop),
         remove_plane_mm: a.remove_plane_mm,
-        // `run` refuses any other count than four.
-        support_plane: a
-            .support_plane
-            .as_ref()
-            .filter(|v| v.len() == 4)
-            .map(|v| [v[0], v[1], v[2], v[3]]),
+        support_plane: exactly(&a.support_plane),
         views: a.views.into(),
         completion: !a.no_completion,
     }

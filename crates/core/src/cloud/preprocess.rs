@@ -275,10 +275,7 @@ const RANSAC_FINALISTS: usize = 16;
 
 fn count_inliers(points: &[P3], idx: &[usize], plane: [f32; 4], distance: f32) -> usize {
     idx.iter()
-        .filter(|&&i| {
-            let p = points[i];
-            (dot([plane[0], plane[1], plane[2]], p) + plane[3]).abs() <= distance
-        })
+        .filter(|&&i| signed_distance(plane, points[i]).abs() <= distance)
         .count()
 }
 
@@ -343,9 +340,7 @@ pub fn remove_plane_ransac(
     let Some((mut plane, cnt)) = best else {
         return (subset(cloud, &finite), None);
     };
-    let on = |plane: [f32; 4], p: P3| {
-        (dot([plane[0], plane[1], plane[2]], p) + plane[3]).abs() <= distance
-    };
+    let on = |plane: [f32; 4], p: P3| signed_distance(plane, p).abs() <= distance;
     // Least-squares refinement on the inliers; keep it only if it does not lose inliers.
     let inl: Vec<P3> = finite
         .iter()
@@ -368,19 +363,33 @@ pub fn remove_plane_ransac(
         .filter(|&i| !on(plane, pts[i]))
         .collect();
     let rest = subset(cloud, &keep);
-    let u = [plane[0], plane[1], plane[2]];
-    let toward = match cloud.viewpoints.iter().find(|v| is_finite3(v)) {
-        Some(v) => Some(dot(u, *v) + plane[3]),
-        None if !rest.points.is_empty() => {
-            let m = crate::geometry::mean(rest.points.iter().copied());
-            Some(dot(u, m) + plane[3])
-        }
-        None => None,
-    };
-    if toward.is_some_and(|s| s < 0.0) {
-        plane = plane.map(|v| -v);
-    }
+    let plane = facing_the_viewer(plane, &cloud.viewpoints, &rest.points);
     (rest, Some(plane))
+}
+
+/// Signed distance of `p` from the plane `[a, b, c, d]` (unit normal).
+fn signed_distance(plane: [f32; 4], p: P3) -> f32 {
+    dot([plane[0], plane[1], plane[2]], p) + plane[3]
+}
+
+/// `plane` (unit normal) turned so that its normal points toward the first finite viewpoint, else
+/// toward the mean of the finite `points`; unchanged when there is neither.
+fn facing_the_viewer(plane: [f32; 4], viewpoints: &[P3], points: &[P3]) -> [f32; 4] {
+    let toward = match viewpoints.iter().find(|v| is_finite3(v)) {
+        Some(v) => signed_distance(plane, *v),
+        None => {
+            let finite: Vec<P3> = points.iter().filter(|p| is_finite3(p)).copied().collect();
+            if finite.is_empty() {
+                return plane;
+            }
+            signed_distance(plane, crate::geometry::mean(finite))
+        }
+    };
+    if toward < 0.0 {
+        plane.map(|v| -v)
+    } else {
+        plane
+    }
 }
 
 /// The table the user knows (`[a, b, c, d]`, `a x + b y + c z + d = 0`, any scale): its normal made
@@ -397,23 +406,11 @@ pub fn remove_given_plane(
     if !(n.is_finite() && n > 0.0 && plane[3].is_finite()) {
         return None;
     }
-    let mut plane = plane.map(|v| v / n);
-    let side = |p: &P3| dot([plane[0], plane[1], plane[2]], *p) + plane[3];
-    let toward = match cloud.viewpoints.iter().find(|v| is_finite3(v)) {
-        Some(v) => side(v),
-        None => cloud
-            .points
-            .iter()
-            .filter(|p| is_finite3(p))
-            .map(side)
-            .sum(),
-    };
-    if toward < 0.0 {
-        plane = plane.map(|v| -v);
-    }
-    let side = |p: &P3| dot([plane[0], plane[1], plane[2]], *p) + plane[3];
+    let plane = facing_the_viewer(plane.map(|v| v / n), &cloud.viewpoints, &cloud.points);
     let keep: Vec<usize> = (0..cloud.points.len())
-        .filter(|&i| is_finite3(&cloud.points[i]) && side(&cloud.points[i]) > distance)
+        .filter(|&i| {
+            is_finite3(&cloud.points[i]) && signed_distance(plane, cloud.points[i]) > distance
+        })
         .collect();
     Some((subset(cloud, &keep), plane))
 }

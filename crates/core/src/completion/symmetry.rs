@@ -166,10 +166,7 @@ fn directions(view: P3, support: Option<[f32; 4]>, probe: &[P3]) -> Vec<P3> {
     if let Some(s) = support {
         let up = normalize([s[0], s[1], s[2]]);
         let extent = |m: P3| {
-            let (lo, hi) = probe.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
-                let t = dot(m, *p);
-                (lo.min(t), hi.max(t))
-            });
+            let (lo, hi) = span(probe, m);
             hi - lo
         };
         let width = v
@@ -243,10 +240,7 @@ pub fn candidate_planes(points: &[P3], scene: &Scene) -> Vec<MirrorPlane> {
     directions(view, scene.support, &probe)
         .into_iter()
         .flat_map(|m| {
-            let (lo, hi) = probe.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
-                let t = dot(m, *p);
-                (lo.min(t), hi.max(t))
-            });
+            let (lo, hi) = span(&probe, m);
             let ds = ((hi - lo) / 64.0).max(0.001);
             let n = ((hi - lo) / ds) as usize + 1;
             (0..=n).map(move |k| MirrorPlane {
@@ -255,6 +249,14 @@ pub fn candidate_planes(points: &[P3], scene: &Scene) -> Vec<MirrorPlane> {
             })
         })
         .collect()
+}
+
+/// The smallest and largest `m · p` over `points`.
+fn span(points: &[P3], m: P3) -> (f32, f32) {
+    points.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
+        let t = dot(m, *p);
+        (lo.min(t), hi.max(t))
+    })
 }
 
 /// About `n` of `points`, spread by stride.
