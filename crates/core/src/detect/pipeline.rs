@@ -24,6 +24,10 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
+/// Candidates whose poses are searched in parallel at a time: a few per core, so little is
+/// wasted past the last grasp needed.
+const POSE_BATCH: usize = 8;
+
 #[derive(Clone, Debug)]
 pub struct Preprocess {
     /// Voxel edge for down-sampling (m).
@@ -462,12 +466,8 @@ pub fn detect(
     let centroid = mean(c.points.iter().copied());
     let occlusion = Occlusion::new(&c, cloud_spacing(&c.points, &index, cfg.preprocess.voxel));
     let normal_of = |k: usize| plane_normals[k];
-    let mut grasps = Vec::new();
-    for cand in &kept {
-        if grasps.len() >= cfg.top_k {
-            break;
-        }
-        stats.poses_tried += 1;
+    // The pose of one candidate, or `None` when no approach is collision-free.
+    let pose_of = |cand: &Candidate| -> Option<Grasp> {
         // A hypothesised contact gets the spare opening (`place_fingers`); off single views
         // nothing is hypothesised.
         let wide = [origin[cand.i].1, origin[cand.j].1];
@@ -485,7 +485,7 @@ pub fn detect(
             obstacles.as_ref().is_none_or(|o| o.accept(p, gripper))
                 && occlusion.as_ref().is_none_or(|o| o.admits(gripper, p))
         };
-        if let Some(p) = grasp_pose_with(
+        let p = grasp_pose_with(
             &c.points,
             &index,
             c1,
@@ -495,28 +495,43 @@ pub fn detect(
             cfg.approach_steps,
             wide,
             &accept,
-        ) {
-            if p.width < gripper.min_opening_m || p.width > gripper.max_opening_m {
-                continue;
+        )?;
+        if p.width < gripper.min_opening_m || p.width > gripper.max_opening_m {
+            return None;
+        }
+        let risk = single
+            .as_ref()
+            .map(|sv| unobserved_fraction(&p, gripper, &sv.image, sv.tol));
+        // The grasp's score is the key it was ranked by (with the friction-margin ranking, the
+        // network's probability times the chance that friction holds), so "best first" and
+        // "by score" stay the same order for every consumer.
+        let mut g = Grasp::new(
+            cand.rank,
+            p,
+            [c1, c2],
+            [normal_of(cand.i), normal_of(cand.j)],
+        );
+        if single.is_some() {
+            g.contacts_observed = [!origin[cand.i].1, !origin[cand.j].1];
+            g.cluster = Some(origin[cand.i].0 as usize);
+            g.gripper_unobserved_fraction = risk;
+        }
+        Some(g)
+    };
+    // Candidates are tried best first until `top_k` have a pose: a batch at a time in parallel,
+    // taken in order, so the grasps (and `poses_tried`) are those of a one-by-one search.
+    let mut grasps = Vec::new();
+    for batch in kept.chunks(POSE_BATCH) {
+        let found: Vec<Option<Grasp>> = batch.par_iter().map(pose_of).collect();
+        for g in found {
+            if grasps.len() >= cfg.top_k {
+                break;
             }
-            let risk = single
-                .as_ref()
-                .map(|sv| unobserved_fraction(&p, gripper, &sv.image, sv.tol));
-            // The grasp's score is the key it was ranked by (with the friction-margin ranking, the
-            // network's probability times the chance that friction holds), so "best first" and
-            // "by score" stay the same order for every consumer.
-            let mut g = Grasp::new(
-                cand.rank,
-                p,
-                [c1, c2],
-                [normal_of(cand.i), normal_of(cand.j)],
-            );
-            if single.is_some() {
-                g.contacts_observed = [!origin[cand.i].1, !origin[cand.j].1];
-                g.cluster = Some(origin[cand.i].0 as usize);
-                g.gripper_unobserved_fraction = risk;
-            }
-            grasps.push(g);
+            stats.poses_tried += 1;
+            grasps.extend(g);
+        }
+        if grasps.len() >= cfg.top_k {
+            break;
         }
     }
     stats.collision_free = grasps.len();

@@ -216,6 +216,11 @@ pub fn grasp_pose_with(
         })
         .filter(|p| p[0] * p[0] + p[1] * p[1] <= radial2 && p[2].abs() <= side)
         .collect();
+    // Every gripper box lies within `hz` of the approach plane and between the palm's back and
+    // the fingertips along the approach: only the points in that band can be in a box, so each
+    // angle keeps just those (the same coordinates, so the same answers).
+    let hz = g.finger_width_m / 2.0;
+    let x_min = TIP_BEYOND_CONTACTS - g.finger_depth_m - g.palm_depth_m;
     let mut local = Vec::with_capacity(near.len());
     let mut angles: Vec<f32> = (0..steps)
         .map(|k| k as f32 / steps as f32 * std::f32::consts::TAU)
@@ -226,10 +231,10 @@ pub fn grasp_pose_with(
         let axes = [x, y, cross(x, y)];
         let (c, s) = (a.cos(), a.sin());
         local.clear();
-        local.extend(
-            near.iter()
-                .map(|p| [p[0] * c + p[1] * s, p[2], p[0] * s - p[1] * c]),
-        );
+        local.extend(near.iter().filter_map(|p| {
+            let q = [p[0] * c + p[1] * s, p[2], p[0] * s - p[1] * c];
+            (q[2].abs() <= hz && q[0] >= x_min && q[0] <= TIP_BEYOND_CONTACTS).then_some(q)
+        }));
         if let Some((shift, width)) = place_fingers(&local, g, span, wide) {
             let centre = add(mid, scale(y, shift));
             let m = Matrix3::from_columns(&axes.map(nalgebra::Vector3::from));
@@ -454,5 +459,70 @@ mod tests {
             (width - span).abs() < 1e-4 && shift.abs() < 1e-4,
             "{width} {shift}"
         );
+    }
+
+    /// The band filter changes nothing: on random clutter around random contact pairs the pose
+    /// (or its absence) is the one found by placing the fingers among all nearby points at each
+    /// approach, in the same order of approaches.
+    #[test]
+    fn approach_band_keeps_every_point_a_box_can_hold() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let g = Gripper::load("piper").unwrap();
+        // A 50 mm ball and scattered clutter up to 120 mm away.
+        let mut pts: Vec<P3> = (0..3000)
+            .map(|_| {
+                scale(
+                    normalize([0, 1, 2].map(|_| rng.gen_range(-1.0..1.0f32))),
+                    0.025,
+                )
+            })
+            .collect();
+        pts.extend((0..600).map(|_| [0, 1, 2].map(|_| rng.gen_range(-0.12..0.12f32))));
+        let idx = CloudIndex::new(&pts);
+        let (mut found, mut none) = (0, 0);
+        for _ in 0..60 {
+            let c1 = pts[rng.gen_range(0..pts.len())];
+            let c2 = scale(c1, -rng.gen_range(0.5..1.0f32));
+            let preferred = normalize([0, 1, 2].map(|_| rng.gen_range(-1.0..1.0f32)));
+            let got = grasp_pose(&pts, &idx, c1, c2, preferred, &g, 24);
+            // Reference: every point within the search sphere, each approach in turn.
+            let y = normalize(sub(c2, c1));
+            let mid = scale(add(c1, c2), 0.5);
+            let mut e1 = sub(preferred, scale(y, dot(preferred, y)));
+            e1 = if norm(e1) < 1e-3 {
+                any_perpendicular(y)
+            } else {
+                normalize(e1)
+            };
+            let e2 = cross(y, e1);
+            let mut angles: Vec<f32> = (0..24)
+                .map(|k| k as f32 / 24.0 * std::f32::consts::TAU)
+                .collect();
+            angles.sort_by(|a, b| b.cos().total_cmp(&a.cos()));
+            let want = angles.iter().find_map(|&a| {
+                let x = add(scale(e1, a.cos()), scale(e2, a.sin()));
+                let z = cross(x, y);
+                let local: Vec<P3> = pts
+                    .iter()
+                    .map(|p| {
+                        let d = sub(*p, mid);
+                        [dot(d, x), dot(d, y), dot(d, z)]
+                    })
+                    .collect();
+                place_fingers(&local, &g, norm(sub(c2, c1)), [false; 2])
+                    .map(|(shift, width)| (x, add(mid, scale(y, shift)), width))
+            });
+            match (&got, want) {
+                (Some(p), Some((x, centre, width))) => {
+                    found += 1;
+                    assert!(norm(sub(p.approach, x)) < 1e-4, "{p:?} vs {x:?}");
+                    assert!(norm(sub(p.position, centre)) < 1e-4 && (p.width - width).abs() < 1e-4);
+                }
+                (None, None) => none += 1,
+                _ => panic!("band search {got:?}, reference {want:?}"),
+            }
+        }
+        assert!(found > 5 && none > 5, "{found} found, {none} refused");
     }
 }

@@ -91,30 +91,52 @@ impl<'a> TangentGrid<'a> {
             })
             .collect();
         by_bucket.sort_unstable();
-        let (mut block, mut near, mut fallback) = (Vec::new(), Vec::new(), Vec::new());
+        // The block's points as columns, so each node's distances are one vectorised pass.
+        let (mut bu, mut bv, mut bi) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut d2, mut near, mut fallback) = (Vec::new(), Vec::new(), Vec::new());
         let edge2 = self.edge * self.edge;
         for group in by_bucket.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)) {
             let c = [group[0].1, group[0].0];
-            block.clear();
+            bu.clear();
+            bv.clear();
+            bi.clear();
             if (0..side).contains(&c[0]) && (0..side).contains(&c[1]) {
                 for r in 0..=1 {
-                    self.ring(c, r, |i| block.push((i, self.uv[i as usize])));
+                    self.ring(c, r, |i| {
+                        let p = self.uv[i as usize];
+                        bu.push(p[0]);
+                        bv.push(p[1]);
+                        bi.push(i);
+                    });
                 }
             }
             for &(_, _, n) in group {
                 let q = nodes[n];
+                d2.clear();
+                d2.extend(
+                    bu.iter()
+                        .zip(&bv)
+                        .map(|(u, v)| (u - q[0]).powi(2) + (v - q[1]).powi(2)),
+                );
                 near.clear();
-                near.extend(block.iter().filter_map(|&(i, p)| {
-                    let d = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
-                    (d <= edge2).then_some((i, d))
-                }));
+                near.extend(
+                    d2.iter()
+                        .zip(&bi)
+                        .filter(|(d, _)| **d <= edge2)
+                        .map(|(&d, &i)| distance_then_index(i, d)),
+                );
                 if near.len() >= K {
                     if near.len() > K {
-                        near.select_nth_unstable_by(K - 1, nearer);
+                        near.select_nth_unstable(K - 1);
                         near.truncate(K);
                     }
-                    near.sort_unstable_by(nearer);
-                    out[n].copy_from_slice(&near);
+                    near.sort_unstable();
+                    for (o, &key) in out[n].iter_mut().zip(near.iter()) {
+                        *o = (
+                            (key & 0xffff_ffff) as u32,
+                            f32::from_bits((key >> 32) as u32),
+                        );
+                    }
                 } else {
                     self.nearest(q, K, &mut fallback);
                     out[n][..fallback.len()].copy_from_slice(&fallback);
@@ -179,6 +201,12 @@ impl<'a> TangentGrid<'a> {
             }
         }
     }
+}
+
+/// One key in [`nearer`]'s order: a non-negative float's bits order like the float, so the
+/// squared distance in the high half and the index in the low half sort as integers.
+fn distance_then_index(i: u32, d: f32) -> u64 {
+    (u64::from(d.to_bits()) << 32) | u64::from(i)
 }
 
 /// The answers' order: by squared distance, then by index.
