@@ -7,7 +7,7 @@
 //! lies within one edge, it is the true `k`-th nearest; otherwise
 //! [`UniformGrid::nearest_distances_all`] says so and the caller asks the kd-tree
 //! ([`super::index::CloudIndex`]).
-use crate::geometry::{dot, sub, P3};
+use crate::geometry::{dot, P3};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
@@ -90,62 +90,80 @@ impl UniformGrid {
             return (distances, exact);
         }
         let radius2 = self.edge * self.edge;
-        // Per cell: its block's points gathered once (ids and coordinates side by side, so the
-        // distance loop runs over contiguous memory); per point: the squared distances within one
-        // edge (only those can be exact answers), of which the `k` smallest.
-        let per_cell: Vec<Vec<(u32, bool, Vec<f32>)>> = self
+        // Per cell: its block's points gathered once, as coordinate columns so that each point's
+        // distances are one vectorised pass; per point: the squared distances within one edge
+        // (only those can be exact answers), of which the `k` smallest. Squared distances are
+        // ≥ +0.0, so their bits order like the floats and select and sort as integers.
+        #[derive(Default)]
+        struct Scratch {
+            ids: Vec<u32>,
+            cols: [Vec<f32>; 3],
+            d2: Vec<f32>,
+            near: Vec<u32>,
+        }
+        let per_cell: Vec<(u32, Vec<u32>)> = self
             .cells
             .par_iter()
-            .map_init(
-                || (Vec::new(), Vec::new(), Vec::new()),
-                |(ids, xyz, ds): &mut (Vec<u32>, Vec<P3>, Vec<f32>), (key, &(a, b))| {
-                    ids.clear();
-                    for dx in -1..=1 {
-                        for dy in -1..=1 {
-                            for dz in -1..=1 {
-                                let at = [key[0] + dx, key[1] + dy, key[2] + dz];
-                                if let Some(&(s, e)) = self.cells.get(&at) {
-                                    ids.extend_from_slice(&self.order[s as usize..e as usize]);
-                                }
+            .map_init(Scratch::default, |s, (key, &(a, b))| {
+                s.ids.clear();
+                for dx in -1..=1 {
+                    for dy in -1..=1 {
+                        for dz in -1..=1 {
+                            let at = [key[0] + dx, key[1] + dy, key[2] + dz];
+                            if let Some(&(s0, e0)) = self.cells.get(&at) {
+                                s.ids
+                                    .extend_from_slice(&self.order[s0 as usize..e0 as usize]);
                             }
                         }
                     }
-                    xyz.clear();
-                    xyz.extend(ids.iter().map(|&j| points[j as usize]));
-                    self.order[a as usize..b as usize]
-                        .iter()
-                        .map(|&i| {
-                            let q = points[i as usize];
-                            ds.clear();
-                            ds.extend(
-                                ids.iter()
-                                    .zip(xyz.iter())
-                                    .filter(|(&j, _)| j != i)
-                                    .map(|(_, p)| {
-                                        let d = sub(*p, q);
-                                        dot(d, d)
-                                    })
-                                    .filter(|&d| d <= radius2),
-                            );
-                            if ds.len() < k {
-                                return (i, false, Vec::new());
-                            }
-                            if ds.len() > k {
-                                ds.select_nth_unstable_by(k - 1, f32::total_cmp);
-                            }
-                            let mut nearest = ds[..k].to_vec();
-                            nearest.sort_unstable_by(f32::total_cmp);
-                            (i, true, nearest)
-                        })
-                        .collect()
-                },
-            )
+                }
+                for (c, col) in s.cols.iter_mut().enumerate() {
+                    col.clear();
+                    col.extend(s.ids.iter().map(|&j| points[j as usize][c]));
+                }
+                // `k` bit patterns per point of the cell, `u32::MAX` (a NaN) when not exact.
+                let mut found = Vec::with_capacity((b - a) as usize * k);
+                for &i in &self.order[a as usize..b as usize] {
+                    let q = points[i as usize];
+                    let [xs, ys, zs] = &s.cols;
+                    s.d2.clear();
+                    s.d2.extend(xs.iter().zip(ys).zip(zs).map(|((x, y), z)| {
+                        let d = [x - q[0], y - q[1], z - q[2]];
+                        dot(d, d)
+                    }));
+                    // Branch-free compaction of the other points within one edge.
+                    s.near.clear();
+                    s.near.resize(s.d2.len(), 0);
+                    let mut m = 0;
+                    for (&d, &j) in s.d2.iter().zip(&s.ids) {
+                        s.near[m] = d.to_bits();
+                        m += (j != i && d <= radius2) as usize;
+                    }
+                    s.near.truncate(m);
+                    if s.near.len() < k {
+                        found.extend(std::iter::repeat_n(u32::MAX, k));
+                        continue;
+                    }
+                    if s.near.len() > k {
+                        s.near.select_nth_unstable(k - 1);
+                    }
+                    let nearest = &mut s.near[..k];
+                    nearest.sort_unstable();
+                    found.extend_from_slice(nearest);
+                }
+                (a, found)
+            })
             .collect();
-        for (i, ok, nearest) in per_cell.into_iter().flatten() {
-            let i = i as usize;
-            exact[i] = ok;
-            if ok {
-                distances[i * k..(i + 1) * k].copy_from_slice(&nearest);
+        for (a, found) in per_cell {
+            let members = &self.order[a as usize..];
+            for (&i, nearest) in members.iter().zip(found.chunks_exact(k)) {
+                let i = i as usize;
+                if nearest[0] != u32::MAX {
+                    exact[i] = true;
+                    for (o, &bits) in distances[i * k..(i + 1) * k].iter_mut().zip(nearest) {
+                        *o = f32::from_bits(bits);
+                    }
+                }
             }
         }
         (distances, exact)

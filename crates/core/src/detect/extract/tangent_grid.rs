@@ -118,13 +118,15 @@ impl<'a> TangentGrid<'a> {
                         .zip(&bv)
                         .map(|(u, v)| (u - q[0]).powi(2) + (v - q[1]).powi(2)),
                 );
+                // Branch-free compaction of the points within one edge.
                 near.clear();
-                near.extend(
-                    d2.iter()
-                        .zip(&bi)
-                        .filter(|(d, _)| **d <= edge2)
-                        .map(|(&d, &i)| distance_then_index(i, d)),
-                );
+                near.resize(d2.len(), 0);
+                let mut m = 0;
+                for (&d, &i) in d2.iter().zip(&bi) {
+                    near[m] = distance_then_index(i, d);
+                    m += (d <= edge2) as usize;
+                }
+                near.truncate(m);
                 if near.len() >= K {
                     if near.len() > K {
                         near.select_nth_unstable(K - 1);
