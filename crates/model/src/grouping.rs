@@ -17,7 +17,9 @@ use rcvgrasp_core::{Patch, PatchSpec};
 /// distance keeps only the few dozen candidates at or below it; they hold the k + 1 nearest,
 /// which are then sorted. Where the k-th and (k+1)-th distances tie, which tied point `nearest`'s
 /// selection keeps is what counts, so it defers to `nearest` itself (as it does for small sets
-/// and an unlucky threshold). Needs finite coordinates (see [`prepare_with`]).
+/// and an unlucky threshold). Needs finite coordinates (see [`prepare_with`]). Also compiled for
+/// AVX2, chosen at run time (the same operations: the same lists).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 fn nearest_exact(
     pts: &[P3],
     cols: (&[f32], &[f32], &[f32]),
@@ -46,21 +48,21 @@ fn nearest_exact(
             let (dx, dy, dz) = (x - qx, y - qy, z - qz);
             dx * dx + dy * dy + dz * dz
         }));
+    // Squared distances are ≥ +0.0 or +inf (finite coordinates), so their bits order like the
+    // floats: the threshold and the candidates select and sort as integers, a candidate's key
+    // its distance's bits above its index (distance, then index, as `nearest` orders them).
     s.sample.clear();
-    s.sample.extend(s.dist.iter().step_by(STRIDE).copied());
-    let t = *s
-        .sample
-        .select_nth_unstable_by(rank, |a, b| a.total_cmp(b))
-        .1;
-    // Branch-free compaction of the points at or below t. The coordinates are finite (the
-    // caller's contract), so squared distances are ≥ +0.0 or +inf, never NaN, and `<=` agrees with
-    // `total_cmp`.
+    s.sample
+        .extend(s.dist.iter().step_by(STRIDE).map(|d| d.to_bits()));
+    let t = *s.sample.select_nth_unstable(rank).1;
+    // Branch-free compaction of the points at or below t.
     s.cand.clear();
-    s.cand.resize(n, (0.0, 0));
+    s.cand.resize(n, 0);
     let mut m = 0;
     for (i, &d) in s.dist.iter().enumerate() {
-        s.cand[m] = (d, i as u32);
-        m += (d <= t) as usize;
+        let bits = d.to_bits();
+        s.cand[m] = (u64::from(bits) << 32) | i as u64;
+        m += (bits <= t) as usize;
     }
     s.cand.truncate(m);
     // Every point at or below t is a candidate; with ≥ k + 1 of them, the k + 1 nearest are too.
@@ -68,21 +70,20 @@ fn nearest_exact(
         out.extend(nearest(pts, q, k, &mut s.sel));
         return;
     }
-    let order = |a: &(f32, u32), b: &(f32, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-    s.cand.select_nth_unstable_by(k, order);
-    s.cand[..=k].sort_unstable_by(order);
-    if s.cand[k - 1].0 == s.cand[k].0 {
+    s.cand.select_nth_unstable(k);
+    s.cand[..=k].sort_unstable();
+    if s.cand[k - 1] >> 32 == s.cand[k] >> 32 {
         out.extend(nearest(pts, q, k, &mut s.sel));
     } else {
-        out.extend(s.cand[..k].iter().map(|x| x.1));
+        out.extend(s.cand[..k].iter().map(|&key| key as u32));
     }
 }
 
 #[derive(Default)]
 struct KnnScratch {
     dist: Vec<f32>,
-    sample: Vec<f32>,
-    cand: Vec<(f32, u32)>,
+    sample: Vec<u32>,
+    cand: Vec<u64>,
     sel: Vec<(f32, u32)>,
 }
 

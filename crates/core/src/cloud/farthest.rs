@@ -2,8 +2,11 @@
 //! network's grouping (the model crate), which needs it bit-identical to the plain algorithm.
 
 /// Farthest-point sampling from point `start` (squared distances, the first maximum wins), on
-/// coordinate columns with 8 independent argmax lanes so the inner loop vectorises. `m` picks
-/// (at most the point count) are written to `out`; `dist` is scratch.
+/// coordinate columns with 16 independent argmax lanes so the inner loop vectorises (two AVX2
+/// registers, two dependency chains per step: 8 lanes ran at 0.8× the speed). `m` picks (at
+/// most the point count) are written to `out`; `dist` is scratch. Also compiled for AVX2 and
+/// chosen at run time (the same IEEE operations in wider registers: the same picks).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 pub fn farthest_points_into(
     xs: &[f32],
     ys: &[f32],
@@ -13,7 +16,7 @@ pub fn farthest_points_into(
     dist: &mut Vec<f32>,
     out: &mut Vec<usize>,
 ) {
-    const L: usize = 8;
+    const L: usize = 16;
     let n = xs.len();
     assert!(ys.len() == n && zs.len() == n);
     dist.clear();
@@ -24,7 +27,7 @@ pub fn farthest_points_into(
     for _ in 0..m {
         out.push(cur);
         let (cx, cy, cz) = (xs[cur], ys[cur], zs[cur]);
-        // Lane l sees indices ≡ l (mod 8) in increasing order and keeps its first maximum.
+        // Lane l sees indices ≡ l (mod 16) in increasing order and keeps its first maximum.
         let mut bv = [-1.0f32; L];
         let mut bi = [0u32; L];
         let lanes = dist[..full]
