@@ -2,10 +2,12 @@
 //!
 //! burn's per-op overhead dominates the encoder at these sizes (≈1.1 GMAC for 200 patches), so
 //! [`FastNet`] holds every `Linear` as row-major `[d_in, d_out]` f32 weights plus bias and runs
-//! each layer as one `matrixmultiply::sgemm` (`rows × d_in` times `d_in × d_out`, bias folded into
-//! the output, then ReLU). Patches are encoded in chunks in parallel with rayon; pairs are scored
-//! in chunks with the split first head layer (`A = F·W_a`, `B = F·W_b` once, then per pair
-//! `relu(A[i] + B[j] + g·W_g + b)`), again one sgemm per layer per chunk.
+//! each layer as one `gemm::gemm` call (`rows × d_in` times `d_in × d_out`, bias folded into
+//! the output, then ReLU; the `gemm` crate runs the encoder in 21 ms per 200 patches where
+//! `matrixmultiply`'s sgemm took 28, a quarter of it packing these thin matrices). Patches are
+//! encoded in chunks in parallel with rayon; pairs are scored in chunks with the split first head
+//! layer (`A = F·W_a`, `B = F·W_b` once, then per pair `relu(A[i] + B[j] + g·W_g + b)`), again
+//! one product per layer per chunk.
 //!
 //! The arithmetic is the same as burn's; only the order of float summation differs, so logits
 //! agree to ~1e-6 (tested to 1e-4 in `tests/training.rs`). Patches are grouped by
@@ -52,23 +54,29 @@ fn gemm_acc(a: &[f32], m: usize, k: usize, b: &[f32], n: usize, c: &mut [f32]) {
     if m == 0 || n == 0 {
         return;
     }
-    // SAFETY: the asserts above keep every access in bounds for these strides.
+    // SAFETY: the asserts above keep every access in bounds for these strides (row-major: column
+    // stride 1, row stride the row length). `dst = 1·dst + 1·a·b`.
     unsafe {
-        matrixmultiply::sgemm(
+        gemm::gemm(
             m,
-            k,
             n,
-            1.0,
-            a.as_ptr(),
-            k as isize,
-            1,
-            b.as_ptr(),
-            n as isize,
-            1,
-            1.0,
+            k,
             c.as_mut_ptr(),
-            n as isize,
             1,
+            n as isize,
+            true,
+            a.as_ptr(),
+            1,
+            k as isize,
+            b.as_ptr(),
+            1,
+            n as isize,
+            1.0f32,
+            1.0f32,
+            false,
+            false,
+            false,
+            gemm::Parallelism::None,
         );
     }
 }
