@@ -95,7 +95,7 @@ pub fn place_fingers(local: &[P3], g: &Gripper, span: f32, wide: [bool; 2]) -> O
         .filter(|p| p[0] >= back && p[0] <= tip && p[2].abs() <= hz)
         .map(|p| p[1])
         .collect();
-    slab.sort_by(f32::total_cmp);
+    slab.sort_unstable_by(f32::total_cmp);
     let (mut lo, mut hi) = (-span / 2.0, span / 2.0);
     // Upwards from the +side contact, downwards from the −side one.
     let above = slab.partition_point(|&y| y <= hi);

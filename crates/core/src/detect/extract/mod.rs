@@ -193,8 +193,8 @@ fn cloud_spacing(grid: &TangentGrid, uv: &[[f32; 2]], nb: &mut Vec<(u32, f32)>) 
     if d.is_empty() {
         return 0.0;
     }
-    d.sort_by(f32::total_cmp);
-    d[d.len() / 2]
+    let mid = d.len() / 2;
+    *d.select_nth_unstable_by(mid, f32::total_cmp).1
 }
 
 /// Height of the surface at `(u, v)`: a least-squares plane `h = a + b·du + c·dv` through the
