@@ -50,6 +50,11 @@ impl CloudIndex {
         out.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         out
     }
+    /// Squared distance to the nearest point (`None` for an empty index): the same value as the
+    /// first of [`CloudIndex::nearest_with_distances`], without collecting a list.
+    pub fn nearest_distance2(&self, q: &P3) -> Option<f32> {
+        (!self.is_empty()).then(|| self.tree.nearest_one::<SquaredEuclidean>(q).distance)
+    }
     /// Indices of the `k` nearest points, nearest first.
     pub fn nearest(&self, q: &P3, k: usize) -> Vec<usize> {
         self.nearest_with_distances(q, k)
@@ -94,5 +99,12 @@ mod tests {
         let nb = idx.nearest_with_distances(&[0.05, 0.05, 0.0], 5);
         assert!(nb.windows(2).all(|w| w[0].1 <= w[1].1));
         assert!((idx.kth_distance(&[0.0; 3], 2) - 0.001).abs() < 1e-6);
+        for q in [[0.0101, 0.0, 0.0], [0.5; 3], [0.3, 0.2, 0.1]] {
+            assert_eq!(
+                idx.nearest_distance2(&q),
+                Some(idx.nearest_with_distances(&q, 1)[0].1)
+            );
+        }
+        assert_eq!(CloudIndex::new(&[]).nearest_distance2(&[0.0; 3]), None);
     }
 }

@@ -347,15 +347,14 @@ pub fn mirrored_surface(
 ) -> (Vec<P3>, Vec<P3>) {
     let index = CloudIndex::new(points);
     points
-        .iter()
+        .par_iter()
         .zip(normals)
         .filter_map(|(&p, &n)| {
             let q = plane.reflect(p);
             let (bad, _) = scene.judge(q);
             let near = index
-                .nearest_with_distances(&q, 1)
-                .first()
-                .is_some_and(|&(_, d2)| d2 <= dedupe * dedupe);
+                .nearest_distance2(&q)
+                .is_some_and(|d2| d2 <= dedupe * dedupe);
             (!bad && !near).then(|| (q, plane.reflect_dir(n)))
         })
         .unzip()
