@@ -60,8 +60,23 @@ impl UniformGrid {
     /// A grid whose edge is fitted to the cloud's density: a first grid of edge `guess`, then the
     /// edge rescaled so that the median occupied cell holds about [`POINTS_PER_CELL`] points
     /// (on a surface the count grows with the square of the edge).
-    /// Up to three rescalings, as a guess far off the density needs more than one.
+    /// Up to three rescalings, as a guess far off the density needs more than one. Big clouds
+    /// are first fitted on a subsample of at most ~16 k points, whose edge over √stride is the
+    /// full cloud's, so the full grid is usually built once. (The edge only sets how many answers
+    /// the grid can give exactly; they are exact at any edge.)
     pub fn fitted(points: &[P3], guess: f32) -> Self {
+        let stride = (points.len() / 16_384).max(1);
+        let guess = if stride > 1 {
+            let sample: Vec<P3> = points.iter().step_by(stride).copied().collect();
+            Self::fitted_to(&sample, guess).edge / (stride as f32).sqrt()
+        } else {
+            guess
+        };
+        Self::fitted_to(points, guess)
+    }
+
+    /// [`UniformGrid::fitted`] without the subsample.
+    fn fitted_to(points: &[P3], guess: f32) -> Self {
         let mut grid = Self::new(points, guess);
         for _ in 0..3 {
             let mut counts: Vec<u32> = grid.cells.values().map(|(a, b)| b - a).collect();
