@@ -189,15 +189,8 @@ pub fn grasp_pose_with(
         return None;
     }
     let y = normalize(sub(c2, c1));
-    let mut e1 = sub(preferred, scale(y, dot(preferred, y)));
-    e1 = if norm(e1) < 1e-3 {
-        any_perpendicular(y)
-    } else {
-        normalize(e1)
-    };
-    let e2 = cross(y, e1);
+    let (e1, e2) = approach_basis(y, preferred);
     // The farthest corner of any gripper box from `mid`, with the jaws opened to the maximum and
-    // shifted as far as they can go.
     // shifted as far as they can go: the extent holds both contacts, so no jaw face is more than
     // the maximum opening from `mid`.
     let side = g.max_opening_m + (CLEARANCE + g.finger_thickness_m).max(g.palm_width_m / 2.0);
@@ -222,11 +215,7 @@ pub fn grasp_pose_with(
     let hz = g.finger_width_m / 2.0;
     let x_min = TIP_BEYOND_CONTACTS - g.finger_depth_m - g.palm_depth_m;
     let mut local = Vec::with_capacity(near.len());
-    let mut angles: Vec<f32> = (0..steps)
-        .map(|k| k as f32 / steps as f32 * std::f32::consts::TAU)
-        .collect();
-    angles.sort_by(|a, b| b.cos().total_cmp(&a.cos()));
-    for a in angles {
+    for a in approach_angles(steps) {
         let x = add(scale(e1, a.cos()), scale(e2, a.sin()));
         let axes = [x, y, cross(x, y)];
         let (c, s) = (a.cos(), a.sin());
@@ -257,6 +246,27 @@ pub fn grasp_pose_with(
         }
     }
     None
+}
+
+/// The approach at angle 0 (`preferred` made perpendicular to the closing axis `y`, any
+/// perpendicular when they are parallel) and the one at 90°: approach `e1 cos a + e2 sin a`.
+fn approach_basis(y: P3, preferred: P3) -> (P3, P3) {
+    let e1 = sub(preferred, scale(y, dot(preferred, y)));
+    let e1 = if norm(e1) < 1e-3 {
+        any_perpendicular(y)
+    } else {
+        normalize(e1)
+    };
+    (e1, cross(y, e1))
+}
+
+/// `steps` angles about the closing axis, the one nearest the preferred approach first.
+fn approach_angles(steps: usize) -> Vec<f32> {
+    let mut angles: Vec<f32> = (0..steps)
+        .map(|k| k as f32 / steps as f32 * std::f32::consts::TAU)
+        .collect();
+    angles.sort_by(|a, b| b.cos().total_cmp(&a.cos()));
+    angles
 }
 
 #[cfg(test)]
@@ -489,18 +499,8 @@ mod tests {
             // Reference: every point within the search sphere, each approach in turn.
             let y = normalize(sub(c2, c1));
             let mid = scale(add(c1, c2), 0.5);
-            let mut e1 = sub(preferred, scale(y, dot(preferred, y)));
-            e1 = if norm(e1) < 1e-3 {
-                any_perpendicular(y)
-            } else {
-                normalize(e1)
-            };
-            let e2 = cross(y, e1);
-            let mut angles: Vec<f32> = (0..24)
-                .map(|k| k as f32 / 24.0 * std::f32::consts::TAU)
-                .collect();
-            angles.sort_by(|a, b| b.cos().total_cmp(&a.cos()));
-            let want = angles.iter().find_map(|&a| {
+            let (e1, e2) = approach_basis(y, preferred);
+            let want = approach_angles(24).into_iter().find_map(|a| {
                 let x = add(scale(e1, a.cos()), scale(e2, a.sin()));
                 let z = cross(x, y);
                 let local: Vec<P3> = pts
