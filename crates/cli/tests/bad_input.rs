@@ -3,7 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_rcvgrasp");
+mod common;
+use common::cli::{demo, refused, succeeded, BIN};
 
 fn s(v: &[&str]) -> Vec<String> {
     v.iter().map(|x| x.to_string()).collect()
@@ -17,26 +18,6 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
     let path = dir.join(name);
     std::fs::write(&path, bytes).unwrap();
     path
-}
-
-/// Runs the binary and checks the failure: exit ≠ 0, no panic, `expect` in the message.
-fn refused(args: &[String], expect: &str) {
-    let out = Command::new(BIN).args(args).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{args:?} succeeded");
-    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    assert!(
-        err.contains(expect),
-        "{args:?}: expected `{expect}` in: {err}"
-    );
-}
-
-/// The bundled demo cloud.
-fn demo() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../assets/demo/006_mustard_bottle.ply"
-    ))
 }
 
 fn detect(input: &Path, extra: &[&str]) -> Vec<String> {
@@ -664,15 +645,7 @@ mod simulate {
     #[test]
     fn simulate_good_input_writes_outcomes() {
         let f = Sim::new();
-        let out = std::process::Command::new(BIN)
-            .args(f.args(&f.mesh, &f.grasps, &[]))
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        succeeded(Command::new(BIN).args(f.args(&f.mesh, &f.grasps, &[])));
         let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&f.out).unwrap()).unwrap();
         assert_eq!(v["schema"], "rcvgrasp.sim/1");
         assert_eq!(v["trials"].as_array().unwrap().len(), 1);

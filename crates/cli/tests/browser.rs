@@ -1,33 +1,22 @@
 //! `detect --html` on the bundled demo, opened in headless Chromium: the scene renders, every
 //! returned grasp is listed and drawn, no JavaScript error, a picture that is not blank. CI
 //! installs chromium and runs this with `--include-ignored`.
-use std::path::PathBuf;
 use std::process::Command;
 
 mod common;
 use common::chromium;
-
-const BIN: &str = env!("CARGO_BIN_EXE_rcvgrasp");
+use common::cli::{demo, succeeded, BIN};
 
 #[test]
 #[ignore = "needs chromium (apt-get install chromium)"]
 fn detect_html_renders_every_grasp_in_chromium() {
     let dir = tempfile::tempdir().unwrap();
-    let demo = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../assets/demo/006_mustard_bottle.ply"
-    ));
-    let out = Command::new(BIN)
-        .current_dir(dir.path())
-        .arg("detect")
-        .arg(&demo)
-        .args(["--out", "g.json", "--html", "g.html"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "detect failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+    succeeded(
+        Command::new(BIN)
+            .current_dir(dir.path())
+            .arg("detect")
+            .arg(demo())
+            .args(["--out", "g.json", "--html", "g.html"]),
     );
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("g.json")).unwrap()).unwrap();

@@ -1,30 +1,19 @@
 //! Output contracts of `detect` on the bundled demo object with the built-in weights, run from a
 //! folder outside the checkout: the JSON keys the README documents, the GraspGroup N×17 layout
 //! field by field, and the marker PLY.
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_rcvgrasp");
-
-fn demo() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../assets/demo/006_mustard_bottle.ply"
-    ))
-}
+mod common;
+use common::cli::{demo, succeeded, BIN};
 
 /// Runs `detect` on the demo from `dir` (not the checkout), writing every output there.
 fn detect_demo(dir: &Path) -> serde_json::Value {
-    let out = Command::new(BIN)
-        .current_dir(dir)
-        .args(["detect", &demo().display().to_string()])
-        .args(["--out", "g.json", "--graspgroup", "g.npy", "--ply", "g.ply"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "detect failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+    succeeded(
+        Command::new(BIN)
+            .current_dir(dir)
+            .args(["detect", &demo().display().to_string()])
+            .args(["--out", "g.json", "--graspgroup", "g.npy", "--ply", "g.ply"]),
     );
     serde_json::from_slice(&std::fs::read(dir.join("g.json")).unwrap()).unwrap()
 }
@@ -162,16 +151,12 @@ fn installed_binary_runs_from_any_folder_with_built_in_weights() {
     let t = tempfile::tempdir().unwrap();
     let bin = t.path().join("rcvgrasp");
     std::fs::copy(BIN, &bin).unwrap();
-    let out = Command::new(&bin)
-        .current_dir(t.path())
-        .args(["detect", &demo().display().to_string(), "--top", "3"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = succeeded(Command::new(&bin).current_dir(t.path()).args([
+        "detect",
+        &demo().display().to_string(),
+        "--top",
+        "3",
+    ]));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("collision-free"), "{text}");
     // A truncated weights file is a clear error naming it.
@@ -209,19 +194,15 @@ fn detect_explains_an_empty_result() {
     }
     let path = t.path().join("plane.ply");
     std::fs::write(&path, ply).unwrap();
-    let out = Command::new(BIN)
-        .args([
-            "detect",
-            &path.display().to_string(),
-            "--scorer",
-            "analytic",
-            "--pairing",
-            "closing-line",
-        ])
-        .output()
-        .unwrap();
+    let out = succeeded(Command::new(BIN).args([
+        "detect",
+        &path.display().to_string(),
+        "--scorer",
+        "analytic",
+        "--pairing",
+        "closing-line",
+    ]));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "detect failed: {err}");
     assert!(
         err.contains("no grasp found: no partner on the closing line")
             && err.contains("--extrinsic"),

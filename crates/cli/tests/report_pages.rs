@@ -6,8 +6,7 @@ use std::process::Command;
 
 mod common;
 use common::chromium;
-
-const BIN: &str = env!("CARGO_BIN_EXE_rcvgrasp");
+use common::cli::{demo, succeeded, BIN};
 const OBJECT: &str = "006_mustard_bottle";
 const REASONS: [&str; 5] = [
     "valid",
@@ -21,31 +20,15 @@ const REASONS: [&str; 5] = [
 fn eval_demo(dir: &Path) -> (serde_json::Value, PathBuf) {
     let meshes = dir.join("meshes");
     std::fs::create_dir(&meshes).unwrap();
-    std::fs::copy(
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../assets/demo/006_mustard_bottle.ply"
-        ),
-        meshes.join(format!("{OBJECT}.ply")),
-    )
-    .unwrap();
-    let out = Command::new(BIN)
-        .current_dir(dir)
-        .args([
-            "eval-objects",
-            "--meshes",
-            "meshes",
-            "--out",
-            "report",
-            "--quick",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "eval-objects failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    std::fs::copy(demo(), meshes.join(format!("{OBJECT}.ply"))).unwrap();
+    succeeded(Command::new(BIN).current_dir(dir).args([
+        "eval-objects",
+        "--meshes",
+        "meshes",
+        "--out",
+        "report",
+        "--quick",
+    ]));
     let report = dir.join("report");
     let json = serde_json::from_slice(&std::fs::read(report.join("report.json")).unwrap()).unwrap();
     (json, report.join(format!("{OBJECT}_grasps.html")))

@@ -2,7 +2,8 @@
 //! format; every bad request is a 4xx with a JSON message and the server keeps serving;
 //! back-pressure (503), the time limit (504) and a graceful stop on SIGTERM.
 mod common;
-use common::server::{demo, error_message, get, post, try_post, Server, BIN};
+use common::cli::{demo, BIN};
+use common::server::{error_message, get, post, try_post, Server};
 use rcvgrasp_core::cloud::io::{encode_npy_f32, load_cloud, LoadOptions};
 use std::process::Command;
 

@@ -3,7 +3,8 @@
 //! server's RSS before and after. Bounded in time and count (each client stops after its time,
 //! the server on drop). Fails on any error or when the server's memory keeps growing.
 mod common;
-use common::server::{demo, post, Server};
+use common::cli::demo;
+use common::server::{post, Server};
 use std::time::{Duration, Instant};
 
 fn env_or(name: &str, default: u64) -> u64 {

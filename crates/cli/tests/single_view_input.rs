@@ -2,7 +2,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_rcvgrasp");
+mod common;
+use common::cli::{refused, succeeded, BIN};
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
     let path = dir.join(name);
@@ -24,32 +25,15 @@ fn npy(shape: &str, values: &[f32]) -> Vec<u8> {
     v
 }
 
-/// Runs the binary: exit ≠ 0, no panic, `expect` in the message.
-fn refused(args: &[&str], expect: &str) {
-    let out = Command::new(BIN).args(args).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{args:?} succeeded");
-    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    assert!(
-        err.contains(expect),
-        "{args:?}: expected `{expect}` in: {err}"
-    );
-}
-
 /// Runs `detect ARGS --out g.json` (it must succeed) and returns the JSON it wrote.
 fn detect_json(args: &[&str]) -> serde_json::Value {
     let t = tempfile::tempdir().unwrap();
     let json = t.path().join("g.json");
-    let out = Command::new(BIN)
-        .arg("detect")
-        .args(args)
-        .args(["--out", json.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeeded(
+        Command::new(BIN)
+            .arg("detect")
+            .args(args)
+            .args(["--out", json.to_str().unwrap()]),
     );
     serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap()
 }

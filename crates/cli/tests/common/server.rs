@@ -2,19 +2,11 @@
 //! `--listen 127.0.0.1:0`, its address read from the start line, stopped by SIGTERM on drop.
 #![allow(dead_code)] // each test file uses part of it
 use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-pub const BIN: &str = env!("CARGO_BIN_EXE_rcvgrasp");
-
-pub fn demo() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../assets/demo/006_mustard_bottle.ply"
-    ))
-}
+use super::cli::BIN;
 
 pub struct Server {
     child: Option<Child>,
