@@ -9,6 +9,7 @@ use super::ranking::Ranking;
 use super::sampling::Sampling;
 use super::views::Views;
 use crate::cloud::PointCloud;
+use crate::geometry::norm;
 use crate::scorer::PairScorer;
 use crate::{CoreError, Result};
 
@@ -110,7 +111,7 @@ impl DetectOptions {
             }
         }
         if let Some(p) = self.support_plane {
-            let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+            let n = norm([p[0], p[1], p[2]]);
             if !(p.iter().all(|v| v.is_finite()) && n > 1e-6) {
                 return Err(CoreError::Config(format!(
                     "support_plane needs a, b, c, d (a x + b y + c z + d = 0, metres) with a \
