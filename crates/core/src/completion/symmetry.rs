@@ -1,15 +1,16 @@
 //! The hidden side of an object seen from one camera, hypothesised by mirror symmetry.
 //!
-//! Most household objects have a plane of mirror symmetry, and for an object standing on a table
-//! it is usually perpendicular to the table (Bohg et al., ICRA 2011, "Mind the gap"); lying
-//! objects (tools, a box on its face) are often symmetric about a plane parallel to it. That
-//! plane is only tried for a cluster that lies: less than [`LYING_ASPECT`] as tall above the
-//! table as it is wide across it. A standing object (a mug, a bottle) is never mirrored top to
-//! bottom: such a plane maps its upright sides onto themselves, which the view confirms for any
-//! height, and hypothesises nothing behind it (traced on GPD's `table_mug.pcd`: the plane
-//! parallel to the table won by confirmation, 28 % of its image hidden, over the upright plane
-//! across the view that put 70 % behind the mug with 0.8 % more violations). Mirroring the observed
-//! surface across the right plane puts a copy where the sensor could not look. The plane is
+//! Most household objects have a plane of mirror symmetry, and for an object on a table it is
+//! usually perpendicular to the table (Bohg et al., ICRA 2011, "Mind the gap"); only such planes
+//! are tried when a table is found. A plane parallel to the table was tried for lying objects
+//! (tools, a box on its face) and is no longer: it hypothesises only the underside, which rests on
+//! the table where no finger can reach (the table is an obstacle), and it won over the upright
+//! plane along a tool's axis that puts the far side where the jaws close (rendered single views:
+//! hammer, screwdriver and drill P@10 0.00 / 0.07 / 0.05 → 0.17 / 0.23 / 0.11, all 84 views
+//! 0.28 → 0.34). A standing object (a mug, a bottle) mirrored top to bottom hypothesised nothing
+//! behind it either (GPD's `table_mug.pcd`: that plane won by confirming the upright sides, for
+//! any height). Mirroring the observed surface across the right plane puts a copy where the
+//! sensor could not look. The plane is
 //! searched, not assumed: every candidate is judged by what the sensor saw ([`RangeImage`]):
 //!
 //! * a mirrored point in **observed empty space** (in front of the surface measured along its ray)
@@ -62,11 +63,6 @@ const COARSE_POINTS: usize = 300;
 const COARSE_MARGIN: f32 = 0.08;
 /// Plane directions tried: every 10° about the table normal, or within 60° of the view ray.
 const AZIMUTH_STEP_DEG: f32 = 10.0;
-/// Height-to-width ratio below which a cluster on a table counts as lying, so that a mirror plane
-/// parallel to the table is tried: 1/2 (a hammer or a screwdriver is 1/8–1/4, a box on its face
-/// about 1/3; a mug, a bottle or an apple standing is 0.8–2).
-pub const LYING_ASPECT: f32 = 0.5;
-
 /// A plane `normal · p = offset` (unit normal).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct MirrorPlane {
@@ -156,35 +152,16 @@ fn score_plane(points: &[P3], plane: MirrorPlane, scene: &Scene) -> PlaneScore {
     }
 }
 
-/// Candidate plane normals: perpendicular to the table every 10° plus, for a lying cluster, the
-/// table normal itself; without a table, the view ray and rings at 15°–60° around it. Both add
-/// the principal axes of the observed surface (projected into the table plane when there is one):
-/// a box face's normal and a long object's axis are among them exactly, where a 10°–15° grid
-/// would miss them.
+/// Candidate plane normals: perpendicular to the table every 10°; without a table, the view ray
+/// and rings at 15°–60° around it. Both add the principal axes of the observed surface
+/// (projected into the table plane when there is one): a box face's normal and a long object's
+/// axis are among them exactly, where a 10°–15° grid would miss them.
 fn directions(view: P3, support: Option<[f32; 4]>, probe: &[P3]) -> Vec<P3> {
     let mut v = grid_directions(view, support);
-    if let Some(s) = support {
-        let up = normalize([s[0], s[1], s[2]]);
-        let extent = |m: P3| {
-            let (lo, hi) = span(probe, m);
-            hi - lo
-        };
-        let width = v
-            .iter()
-            .filter(|&&m| m != up)
-            .map(|&m| extent(m))
-            .fold(0.0, f32::max);
-        if extent(up) >= LYING_ASPECT * width {
-            v.retain(|&m| m != up);
-        }
-    }
-    let axes = crate::geometry::pca(probe).1;
-    for a in axes {
-        let a = match support {
-            Some(s) => {
-                let up = normalize([s[0], s[1], s[2]]);
-                sub(a, scale(up, dot(a, up)))
-            }
+    let up = support.map(|s| normalize([s[0], s[1], s[2]]));
+    for a in crate::geometry::pca(probe).1 {
+        let a = match up {
+            Some(up) => sub(a, scale(up, dot(a, up))),
             None => a,
         };
         if crate::geometry::norm(a) > 1e-3 {
@@ -201,14 +178,12 @@ fn grid_directions(view: P3, support: Option<[f32; 4]>) -> Vec<P3> {
             let up = normalize([s[0], s[1], s[2]]);
             let e1 = normalize(any_perpendicular(up));
             let e2 = cross(up, e1);
-            let mut v: Vec<P3> = (0..(180.0 / AZIMUTH_STEP_DEG) as usize)
+            (0..(180.0 / AZIMUTH_STEP_DEG) as usize)
                 .map(|k| {
                     let a = k as f32 * step;
                     add(scale(e1, a.cos()), scale(e2, a.sin()))
                 })
-                .collect();
-            v.push(up);
-            v
+                .collect()
         }
         None => {
             let e1 = normalize(any_perpendicular(view));
@@ -379,17 +354,16 @@ mod tests {
     }
 
     #[test]
-    fn only_a_lying_object_is_mirrored_across_a_plane_parallel_to_the_table() {
+    fn with_a_table_every_plane_is_perpendicular_to_it() {
         let table = Some([0.0, 0.0, 1.0, 0.0]);
         let view = normalize([1.0, 0.0, -1.0]);
-        let has_up = |points: &[P3]| {
-            directions(view, table, points)
-                .iter()
-                .any(|m| m[2].abs() > 0.99)
-        };
-        // A mug or a bottle standing: 100 mm tall, 80 mm wide.
-        assert!(!has_up(&block(0.08, 0.08, 0.10)));
-        // A hammer or a box lying: 30 mm tall, 200 mm long.
-        assert!(has_up(&block(0.20, 0.04, 0.03)));
+        // A mug standing (100 mm tall, 80 mm wide) and a hammer lying (30 mm tall, 200 mm long).
+        for points in [block(0.08, 0.08, 0.10), block(0.20, 0.04, 0.03)] {
+            let d = directions(view, table, &points);
+            assert!(d.len() >= 18);
+            assert!(d.iter().all(|m| m[2].abs() < 1e-5), "{d:?}");
+        }
+        // Without a table the view ray itself is a candidate.
+        assert!(directions(view, None, &block(0.08, 0.08, 0.10)).contains(&view));
     }
 }

@@ -108,7 +108,7 @@ pub struct SingleView {
     pub summary: SingleViewSummary,
 }
 
-pub const HYPOTHESIS: &str = "mirror symmetry: each object's observed surface mirrored across the plane (perpendicular to the table when one is found, or parallel to it for an object lying on it, else within 60° of the view ray) that puts the most mirrored points behind the observed surface and the fewest in observed free space, outside the object's outline or under the table; hypothesised points carry the mirrored outward normals";
+pub const HYPOTHESIS: &str = "mirror symmetry: each object's observed surface mirrored across the plane (perpendicular to the table when one is found, else within 60° of the view ray) that puts the most mirrored points behind the observed surface and the fewest in observed free space, outside the object's outline or under the table; hypothesised points carry the mirrored outward normals";
 
 /// Steps 1–4 of the module doc on `c` (cropped, down-sampled, outliers removed; table not yet
 /// removed). Returns the prepared cloud (observed points of every cluster, then the
