@@ -50,10 +50,14 @@ impl CloudIndex {
         out.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         out
     }
-    /// Squared distance to the nearest point (`None` for an empty index): the same value as the
-    /// first of [`CloudIndex::nearest_with_distances`], without collecting a list.
-    pub fn nearest_distance2(&self, q: &P3) -> Option<f32> {
-        (!self.is_empty()).then(|| self.tree.nearest_one::<SquaredEuclidean>(q).distance)
+    /// Whether some point lies within `radius` of `q`: the search stops at `radius`,
+    /// so it is cheap far from the cloud (a nearest-point query is not).
+    pub fn any_within(&self, q: &P3, radius: f32) -> bool {
+        !self.is_empty()
+            && !self
+                .tree
+                .nearest_n_within::<SquaredEuclidean>(q, radius * radius, nz(1), false)
+                .is_empty()
     }
     /// Indices of the `k` nearest points, nearest first.
     pub fn nearest(&self, q: &P3, k: usize) -> Vec<usize> {
@@ -99,12 +103,15 @@ mod tests {
         let nb = idx.nearest_with_distances(&[0.05, 0.05, 0.0], 5);
         assert!(nb.windows(2).all(|w| w[0].1 <= w[1].1));
         assert!((idx.kth_distance(&[0.0; 3], 2) - 0.001).abs() < 1e-6);
-        for q in [[0.0101, 0.0, 0.0], [0.5; 3], [0.3, 0.2, 0.1]] {
-            assert_eq!(
-                idx.nearest_distance2(&q),
-                Some(idx.nearest_with_distances(&q, 1)[0].1)
-            );
+        for (q, r) in [
+            ([0.0101, 0.0, 0.0], 0.0002),
+            ([0.0101, 0.0, 0.0], 0.00005),
+            ([0.3, 0.2, 0.1], 0.1),
+            ([0.3, 0.2, 0.1], 0.5),
+        ] {
+            let near = idx.nearest_with_distances(&q, 1)[0].1 < r * r;
+            assert_eq!(idx.any_within(&q, r), near, "{q:?} {r}");
         }
-        assert_eq!(CloudIndex::new(&[]).nearest_distance2(&[0.0; 3]), None);
+        assert!(!CloudIndex::new(&[]).any_within(&[0.0; 3], 1.0));
     }
 }

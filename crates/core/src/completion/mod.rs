@@ -1,9 +1,10 @@
 //! Completing what one camera could not see: the hidden side of each object hypothesised by mirror
-//! symmetry ([`symmetry`]) and checked against the free space the sensor observed
-//! ([`visibility`]). Used by `detect` on single views ([`crate::detect::views`]); the hypothesised
+//! symmetry ([`symmetry`]), the faces it saw edge-on from its contour ([`walls`]), both checked
+//! against the free space the sensor observed ([`visibility`]). Used by `detect` on single views ([`crate::detect::views`]); the hypothesised
 //! points are always marked as such, never mixed silently with measurements.
 pub mod symmetry;
 pub mod visibility;
+pub mod walls;
 
 #[cfg(test)]
 mod tests;
@@ -11,7 +12,9 @@ mod tests;
 pub use symmetry::{MirrorPlane, PlaneScore, Scene};
 pub use visibility::{RangeImage, Space};
 
+use crate::cloud::index::CloudIndex;
 use crate::geometry::P3;
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// The completion of one cluster.
@@ -21,8 +24,10 @@ pub struct ClusterCompletion {
     pub plane: Option<PlaneScore>,
     /// Whether a hypothesised surface was added.
     pub completed: bool,
-    /// Hypothesised points added.
+    /// Hypothesised points added (mirror images and contour walls).
     pub hypothesised_points: usize,
+    /// Of those, on the faces seen edge-on, behind the contour and mirrored ([`walls`]).
+    pub wall_points: usize,
     /// Why the cluster was not completed, when it was not.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub why_not: Option<String>,
@@ -33,19 +38,21 @@ pub struct ClusterCompletion {
 }
 
 /// Mirrors the cluster `points` (outward `normals`) across the best plane the view supports
-/// ([`symmetry::select_plane`]); `dedupe` (m): mirrored points this close to an observed one are
+/// ([`symmetry::select_plane`]) and adds the faces it saw edge-on ([`walls`]), stepped at
+/// the cloud's `spacing` (m); hypothesised points within 1.5 × `spacing` of an observed one are
 /// dropped.
 pub fn complete_cluster(
     points: &[P3],
     normals: &[P3],
     scene: &Scene,
-    dedupe: f32,
+    spacing: f32,
 ) -> ClusterCompletion {
     let plane = symmetry::select_plane(points, scene);
     let mut out = ClusterCompletion {
         plane,
         completed: false,
         hypothesised_points: 0,
+        wall_points: 0,
         why_not: None,
         points: Vec::new(),
         normals: Vec::new(),
@@ -62,7 +69,15 @@ pub fn complete_cluster(
             ))
         }
         Some(p) => {
-            let (q, n) = symmetry::mirrored_surface(points, normals, &p.plane, scene, dedupe);
+            let index = CloudIndex::new(points);
+            let dedupe = 1.5 * spacing;
+            let mirrored = symmetry::mirror_images(points, normals, &p.plane);
+            let walls = walls::contour_walls(points, normals, &p.plane, scene, spacing);
+            let (mut q, mut n) = keep_consistent(&index, &mirrored, scene, dedupe);
+            let (wq, wn) = keep_consistent(&index, &walls, scene, dedupe);
+            out.wall_points = wq.len();
+            q.extend(wq);
+            n.extend(wn);
             out.completed = !q.is_empty();
             out.hypothesised_points = q.len();
             out.points = q;
@@ -70,4 +85,20 @@ pub fn complete_cluster(
         }
     }
     out
+}
+
+/// The hypothesised `candidates` (point, outward normal) that do not contradict the view and lie
+/// farther than `dedupe` (m) from every observed point (`index`): there the observation already
+/// holds the surface.
+pub fn keep_consistent(
+    index: &CloudIndex,
+    candidates: &[(P3, P3)],
+    scene: &Scene,
+    dedupe: f32,
+) -> (Vec<P3>, Vec<P3>) {
+    candidates
+        .par_iter()
+        .filter(|(q, _)| !scene.judge(*q).0 && !index.any_within(q, dedupe))
+        .copied()
+        .unzip()
 }

@@ -41,7 +41,6 @@
 //! outward normal ([`crate::detect::extract`]), so a patch cut on mirrored points is a patch of the
 //! mirrored surface in the same layout the network was trained on (tested in `tests.rs`).
 use super::visibility::{RangeImage, Space};
-use crate::cloud::index::CloudIndex;
 use crate::geometry::{add, any_perpendicular, cross, dot, normalize, scale, sub, P3};
 use rayon::prelude::*;
 
@@ -310,29 +309,14 @@ pub fn choose_plane(scored: &[PlaneScore]) -> Option<PlaneScore> {
     .copied()
 }
 
-/// The hypothesised surface: the cluster mirrored across `plane`, without the points that
-/// contradict the view and those that fall within `dedupe` of an observed point (there the
-/// observation already holds the surface). Returns points and their outward normals.
-pub fn mirrored_surface(
-    points: &[P3],
-    normals: &[P3],
-    plane: &MirrorPlane,
-    scene: &Scene,
-    dedupe: f32,
-) -> (Vec<P3>, Vec<P3>) {
-    let index = CloudIndex::new(points);
+/// The cluster `points` (outward `normals`) mirrored across `plane`: points and their outward
+/// normals, before the view check and dedupe of [`super::keep_consistent`].
+pub fn mirror_images(points: &[P3], normals: &[P3], plane: &MirrorPlane) -> Vec<(P3, P3)> {
     points
-        .par_iter()
+        .iter()
         .zip(normals)
-        .filter_map(|(&p, &n)| {
-            let q = plane.reflect(p);
-            let (bad, _) = scene.judge(q);
-            let near = index
-                .nearest_distance2(&q)
-                .is_some_and(|d2| d2 <= dedupe * dedupe);
-            (!bad && !near).then(|| (q, plane.reflect_dir(n)))
-        })
-        .unzip()
+        .map(|(&p, &n)| (plane.reflect(p), plane.reflect_dir(n)))
+        .collect()
 }
 
 #[cfg(test)]

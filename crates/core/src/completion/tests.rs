@@ -196,3 +196,45 @@ fn the_coarse_plane_search_chooses_what_scoring_every_plane_chooses() {
     }
     assert_eq!(compared, 24);
 }
+
+#[test]
+fn the_faces_a_box_shows_edge_on_are_hypothesised_from_its_silhouette() {
+    // Seen square to its 40 mm face (camera on +x), the box's y faces, which a jaw closing along
+    // y needs, are parallel to the view rays: no return, and no mirror image of anything seen.
+    let b = box_mesh(CENTRE, HALF);
+    let setup = SensorSetup {
+        noise: crate::sensing::NoiseModel {
+            sigma: 0.0,
+            sigma_quadratic: 0.0,
+            quantisation: None,
+            ..SensorSetup::default().noise
+        },
+        ..Default::default()
+    };
+    let (cloud, _) = single_view_cloud(&b, &setup, 30.0, 0.0, 0).unwrap();
+    let pre = preprocess();
+    let c = pre.geometry_keeping_plane(cloud);
+    let v = c.viewpoints[0];
+    let (done, sv) = prepare(c, v, false, &pre, true, 0).unwrap();
+    let cc = sv.summary.clusters[0].completion.as_ref().unwrap();
+    assert!(cc.completed && cc.wall_points > 0, "{cc:?}");
+    let normals = done.normals.as_ref().unwrap();
+    let hyp: Vec<usize> = (0..done.points.len())
+        .filter(|&i| sv.hypothesised[i])
+        .collect();
+    let on_box = hyp
+        .iter()
+        .filter(|&&i| to_box_surface(done.points[i]) < 0.004)
+        .count();
+    assert!(on_box * 10 >= hyp.len() * 9, "{on_box} of {}", hyp.len());
+    for side in [1.0f32, -1.0] {
+        let on_face = hyp
+            .iter()
+            .filter(|&&i| {
+                let (p, n) = (done.points[i], normals[i]);
+                (p[1] - side * HALF[1]).abs() < 0.003 && n[1] * side > 0.9
+            })
+            .count();
+        assert!(on_face > 500, "face y = {side} × {}: {on_face}", HALF[1]);
+    }
+}

@@ -16,6 +16,18 @@ use crate::geometry::{cross, dot, norm, normalize, sub, P3};
 /// Largest side of the image (pixels): bounds memory whatever the cloud's spread.
 const MAX_SIDE: usize = 2048;
 
+/// Pixels beyond a contour point that must all look past it ([`RangeImage::contour`]).
+pub const CONTOUR_PIXELS: usize = 3;
+
+/// An occluding contour at a measured point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contour {
+    /// Unit direction across the ray, away from the surface in the image.
+    pub outward: P3,
+    /// Nearest range measured in the pixels beyond (infinite: no return there).
+    pub behind: f32,
+}
+
 /// Where a point lies relative to what the sensor measured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Space {
@@ -134,6 +146,58 @@ impl RangeImage {
         }
     }
 
+    /// Whether `p` lies on an occluding contour of what was measured, and which way is out.
+    ///
+    /// `p` is on a contour when, in one of the 8 image directions, the [`CONTOUR_PIXELS`] pixels
+    /// beyond its own have no return or a range more than `jump` (m) beyond `p`'s: the sensor
+    /// looked past the surface there. A lone empty pixel inside a surface is no contour (the
+    /// pixels after it measure the surface again).
+    pub fn contour(&self, p: P3, jump: f32) -> Option<Contour> {
+        let (k, r) = self.pixel_of(p)?;
+        let (u, v) = ((k % self.width) as i64, (k / self.width) as i64);
+        let beyond = |du: i64, dv: i64| -> Option<f32> {
+            let mut nearest = f32::INFINITY;
+            for step in 1..=CONTOUR_PIXELS as i64 {
+                let (a, b) = (u + du * step, v + dv * step);
+                if a < 0 || b < 0 || a >= self.width as i64 || b >= self.height as i64 {
+                    break;
+                }
+                let seen = self.range[b as usize * self.width + a as usize];
+                if seen <= r + jump {
+                    return None;
+                }
+                nearest = nearest.min(seen);
+            }
+            Some(nearest)
+        };
+        let (mut out, mut behind) = ([0.0f32; 3], f32::INFINITY);
+        for (du, dv) in [
+            (1, 0),
+            (1, 1),
+            (0, 1),
+            (-1, 1),
+            (-1, 0),
+            (-1, -1),
+            (0, -1),
+            (1, -1),
+        ] {
+            if let Some(range) = beyond(du, dv) {
+                let d = normalize([du as f32, dv as f32, 0.0]);
+                for c in 0..3 {
+                    out[c] += d[0] * self.axes[0][c] + d[1] * self.axes[1][c];
+                }
+                behind = behind.min(range);
+            }
+        }
+        (norm(out) > 1e-3).then(|| {
+            let ray = normalize(sub(p, self.viewpoint));
+            Contour {
+                outward: normalize(sub(out, crate::geometry::scale(ray, dot(out, ray)))),
+                behind,
+            }
+        })
+    }
+
     /// The angle a pixel spans (rad): its footprint at range `r` is about `r ·` this.
     pub fn pixel_angle(&self) -> f32 {
         self.pixel
@@ -192,6 +256,38 @@ mod tests {
         // Outside the wall's cone of rays, and behind the camera.
         assert_eq!(img.classify([0.3, 0.0, 0.5], 0.003), Space::Unknown);
         assert_eq!(img.classify([0.0, 0.0, -0.5], 0.003), Space::Unknown);
+    }
+
+    #[test]
+    fn a_wall_has_contours_at_its_border_only() {
+        let points = wall();
+        let img = RangeImage::new(&points, [0.0; 3]).unwrap();
+        let c = img.contour([0.05, 0.0, 0.5], 0.02).unwrap();
+        assert!(c.outward[0] > 0.99 && c.behind.is_infinite(), "{c:?}");
+        let corner = img.contour([-0.05, -0.05, 0.5], 0.02).unwrap();
+        assert!(
+            corner.outward[0] < -0.6 && corner.outward[1] < -0.6,
+            "{corner:?}"
+        );
+        assert!(img.contour([0.0, 0.0, 0.5], 0.02).is_none());
+        // A hole of two pixels (3 × 3 points) is no contour; a far background beyond the border
+        // is one.
+        let holed: Vec<P3> = points
+            .iter()
+            .copied()
+            .filter(|p| p[0].abs() > 0.0015 || p[1].abs() > 0.0015)
+            .collect();
+        let img = RangeImage::new(&holed, [0.0; 3]).unwrap();
+        assert_eq!(img.classify([0.0, 0.0, 0.5], 0.003), Space::Unknown);
+        assert!(img.contour([0.002, 0.0, 0.5], 0.02).is_none());
+        let mut backed = points.clone();
+        backed.extend((0..200).flat_map(|i| {
+            (0..200).map(move |j| [i as f32 * 0.003 - 0.3, j as f32 * 0.003 - 0.3, 0.9])
+        }));
+        let img = RangeImage::new(&backed, [0.0; 3]).unwrap();
+        let c = img.contour([0.05, 0.0, 0.5], 0.02).unwrap();
+        assert!(c.behind > 0.85 && c.behind < 0.95, "{c:?}");
+        assert!(img.contour([0.05, 0.0, 0.5], 0.5).is_none());
     }
 
     #[test]

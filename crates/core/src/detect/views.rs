@@ -169,7 +169,7 @@ pub fn prepare(
         support,
         tol,
     };
-    let dedupe = pre.voxel.unwrap_or(0.001).max(0.001) * 1.5;
+    let spacing = pre.voxel.unwrap_or(0.001).max(0.001);
     let observed = obs.points.len();
     let mut hypothesised = vec![false; observed];
     let mut summaries = Vec::new();
@@ -185,7 +185,7 @@ pub fn prepare(
                 &obs.points[range.clone()],
                 &normals[range.clone()],
                 &scene,
-                dedupe,
+                spacing,
             )
         });
         if let Some(cc) = &completion {
