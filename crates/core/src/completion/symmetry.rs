@@ -22,7 +22,13 @@
 //!
 //! A plane is acceptable when its violations stay under [`MAX_VIOLATION`] and it completes (puts
 //! behind the observed surface) at least [`MIN_HIDDEN`] of the mirrored points — a plane that
-//! only maps the visible surface onto itself explains the view but hypothesises nothing. Of the
+//! only maps the visible surface onto itself explains the view but hypothesises nothing (a
+//! bottle's plane along the view ray). Only when no plane reaches that, the view has seen most of
+//! the object (a tool lying on the table seen from above: its top mirrors onto itself and only
+//! the far side of the handle is hidden, 13–21 % of the mirrored points), and a plane that
+//! completes [`MIN_HIDDEN_MOSTLY_SEEN`] is acceptable — when the table is credible: "seen from
+//! above" needs to know where above is, and a face of the object taken for the table (a view
+//! from table height) made such completions put grasps through the real table. Of the
 //! acceptable planes, those within [`VIOLATION_SLACK`] of the fewest violations are equally
 //! consistent with the view, and of those the one whose mirror image lands most on the
 //! *observed* surface is kept: the view itself confirms the symmetry there (a box's side face
@@ -51,6 +57,10 @@ pub const VIOLATION_SLACK: f32 = 0.02;
 pub const MAX_VIOLATION: f32 = 0.25;
 /// Smallest share of mirrored points that must land in hidden space for a useful completion.
 pub const MIN_HIDDEN: f32 = 0.25;
+/// The same, when no plane reaches [`MIN_HIDDEN`] and the table is credible
+/// ([`Scene::min_hidden`]): one mirrored point in ten, still hundreds of points of far side on a
+/// cluster of thousands.
+pub const MIN_HIDDEN_MOSTLY_SEEN: f32 = 0.10;
 /// Points of a cluster used to score each candidate plane (spread by stride).
 const SCORE_POINTS: usize = 1500;
 /// Points of the first, coarse scoring of every plane; only the planes it cannot rule out are
@@ -98,8 +108,9 @@ impl PlaneScore {
     pub fn confirmed(&self) -> f32 {
         (1.0 - self.hidden - self.violation).max(0.0)
     }
-    pub fn acceptable(&self) -> bool {
-        self.violation <= MAX_VIOLATION && self.hidden >= MIN_HIDDEN
+    /// Consistent with the view and completing at least `min_hidden` of the mirrored points.
+    pub fn completes(&self, min_hidden: f32) -> bool {
+        self.violation <= MAX_VIOLATION && self.hidden >= min_hidden
     }
 }
 
@@ -112,6 +123,9 @@ pub struct Scene<'a> {
     pub support: Option<[f32; 4]>,
     /// Range tolerance of the visibility test (m).
     pub tol: f32,
+    /// The smallest hidden share a plane must complete: [`MIN_HIDDEN_MOSTLY_SEEN`] when the
+    /// support is credible (given, or found with the scene in front of it), else [`MIN_HIDDEN`].
+    pub min_hidden: f32,
 }
 
 impl Scene<'_> {
@@ -248,65 +262,78 @@ fn score_planes(planes: &[MirrorPlane], probe: &[P3], scene: &Scene) -> Vec<Plan
 }
 
 /// [`choose_plane`] over [`candidate_planes`], each scored on [`SCORE_POINTS`] of the cluster.
-/// The 1 200–4 400 candidates are first scored on [`COARSE_POINTS`]; a plane is dropped there
-/// only when its violations exceed the coarse fewest, or its hidden share falls short of
-/// [`MIN_HIDDEN`], by more than [`COARSE_MARGIN`]. When no re-scored plane is acceptable (the
-/// cluster will not be completed), every plane is scored, so the plane reported is the same too.
-/// Tested to choose the same planes as [`select_plane_exhaustive`].
+/// The 1 200–4 400 candidates are first scored on [`COARSE_POINTS`]; for each of the two hidden
+/// shares a plane may complete ([`MIN_HIDDEN`], [`MIN_HIDDEN_MOSTLY_SEEN`]), a plane is dropped
+/// there only when its violations exceed the coarse fewest among those that could complete that
+/// share, or its hidden share falls short of it, by more than [`COARSE_MARGIN`]. Tested to
+/// choose the same planes as [`select_plane_exhaustive`] wherever either completes; a cluster
+/// that gets no completion may report another rejected plane (scoring every plane for the report
+/// alone took most of a cluttered view's time).
 pub fn select_plane(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
     let planes = candidate_planes(points, scene);
     let coarse = score_planes(&planes, &spread(points, COARSE_POINTS), scene);
-    let possible = |s: &PlaneScore| s.hidden >= MIN_HIDDEN - COARSE_MARGIN;
-    let fewest = coarse
-        .iter()
-        .filter(|s| possible(s))
-        .map(|s| s.violation)
-        .fold(f32::MAX, f32::min);
+    let mut finalist = vec![false; planes.len()];
+    for min_hidden in [MIN_HIDDEN, scene.min_hidden] {
+        let possible = |s: &PlaneScore| s.hidden >= min_hidden - COARSE_MARGIN;
+        let fewest = coarse
+            .iter()
+            .filter(|s| possible(s))
+            .map(|s| s.violation)
+            .fold(f32::MAX, f32::min);
+        for (keep, s) in finalist.iter_mut().zip(&coarse) {
+            *keep |= possible(s) && s.violation <= fewest + VIOLATION_SLACK + COARSE_MARGIN;
+        }
+    }
     let finalists: Vec<MirrorPlane> = coarse
         .iter()
-        .filter(|s| possible(s) && s.violation <= fewest + VIOLATION_SLACK + COARSE_MARGIN)
-        .map(|s| s.plane)
+        .zip(&finalist)
+        .filter(|(_, &keep)| keep)
+        .map(|(s, _)| s.plane)
         .collect();
-    match choose_plane(&score_planes(
-        &finalists,
-        &spread(points, SCORE_POINTS),
-        scene,
-    )) {
-        Some(p) if p.acceptable() => Some(p),
-        _ => select_plane_exhaustive(points, scene),
-    }
+    choose_plane(
+        &score_planes(&finalists, &spread(points, SCORE_POINTS), scene),
+        scene.min_hidden,
+    )
 }
 
 /// [`choose_plane`] over every candidate scored on [`SCORE_POINTS`]: the reference
 /// [`select_plane`] must agree with.
 pub fn select_plane_exhaustive(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
     let planes = candidate_planes(points, scene);
-    choose_plane(&score_planes(&planes, &spread(points, SCORE_POINTS), scene))
+    choose_plane(
+        &score_planes(&planes, &spread(points, SCORE_POINTS), scene),
+        scene.min_hidden,
+    )
 }
 
-/// The plane the module doc selects, or, when none is acceptable, the one with the fewest
-/// violations among those that complete anything (the caller reports it and does not complete).
-pub fn choose_plane(scored: &[PlaneScore]) -> Option<PlaneScore> {
-    let fewest = scored
-        .iter()
-        .filter(|s| s.acceptable())
-        .map(|s| s.violation)
-        .fold(f32::MAX, f32::min);
-    let pick = scored
-        .iter()
-        .filter(|s| s.acceptable() && s.violation <= fewest + VIOLATION_SLACK)
-        .max_by(|a, b| {
-            a.confirmed()
-                .total_cmp(&b.confirmed())
-                .then(b.displacement.total_cmp(&a.displacement))
-        });
-    pick.or_else(|| {
+/// The plane the module doc selects (completing [`MIN_HIDDEN`], else `min_hidden`), or, when none
+/// is acceptable, the one with the fewest violations among those that complete anything (the
+/// caller reports it and does not complete).
+pub fn choose_plane(scored: &[PlaneScore], min_hidden: f32) -> Option<PlaneScore> {
+    let best = |min_hidden: f32| {
+        let fewest = scored
+            .iter()
+            .filter(|s| s.completes(min_hidden))
+            .map(|s| s.violation)
+            .fold(f32::MAX, f32::min);
         scored
             .iter()
-            .filter(|s| s.hidden > 0.0)
-            .min_by(|a, b| a.violation.total_cmp(&b.violation))
-    })
-    .copied()
+            .filter(|s| s.completes(min_hidden) && s.violation <= fewest + VIOLATION_SLACK)
+            .max_by(|a, b| {
+                a.confirmed()
+                    .total_cmp(&b.confirmed())
+                    .then(b.displacement.total_cmp(&a.displacement))
+            })
+    };
+    best(MIN_HIDDEN)
+        .or_else(|| best(min_hidden))
+        .or_else(|| {
+            scored
+                .iter()
+                .filter(|s| s.hidden > 0.0)
+                .min_by(|a, b| a.violation.total_cmp(&b.violation))
+        })
+        .copied()
 }
 
 /// The cluster `points` (outward `normals`) mirrored across `plane`: points and their outward

@@ -18,6 +18,7 @@ use super::pipeline::Preprocess;
 use crate::cloud::preprocess::estimate_normals;
 use crate::cloud::segmentation::{euclidean_clusters, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS};
 use crate::cloud::PointCloud;
+use crate::completion::symmetry::{MIN_HIDDEN, MIN_HIDDEN_MOSTLY_SEEN};
 use crate::completion::{complete_cluster, ClusterCompletion, RangeImage, Scene};
 use crate::geometry::{norm, sub, P3};
 use crate::{CoreError, Result};
@@ -77,6 +78,21 @@ pub fn visibility_tolerance(image: &RangeImage, range: f32) -> f32 {
     super::pose::CLEARANCE + 2.0 * image.pixel_angle() * range
 }
 
+/// Largest share of the rest of the view that may lie behind a found support plane for it to be
+/// a credible table: a table carries the scene and nothing stands behind it, while a face of the
+/// object taken for the table (a view from table height, where the real table top returns
+/// nothing) has most of the object behind it.
+pub const MAX_BEHIND_SUPPORT: f32 = 0.25;
+
+/// Share of `points` more than `band` (m) behind `plane` (normal toward the camera).
+fn behind_share(points: &[P3], plane: [f32; 4], band: f32) -> f32 {
+    let behind = points
+        .iter()
+        .filter(|p| plane[0] * p[0] + plane[1] * p[1] + plane[2] * p[2] + plane[3] < -band)
+        .count();
+    behind as f32 / points.len().max(1) as f32
+}
+
 /// One object of the view.
 #[derive(Clone, Debug, Serialize)]
 pub struct ClusterSummary {
@@ -93,6 +109,9 @@ pub struct SingleViewSummary {
     pub viewpoint_assumed: bool,
     /// The removed support plane `[a, b, c, d]` (normal toward the camera), an obstacle.
     pub support_plane: Option<[f32; 4]>,
+    /// The support was given, or found with at most [`MAX_BEHIND_SUPPORT`] of the view behind it;
+    /// only then may a completion add as little as [`MIN_HIDDEN_MOSTLY_SEEN`] hidden surface.
+    pub support_credible: bool,
     pub visibility_tolerance_m: f32,
     pub clusters: Vec<ClusterSummary>,
 }
@@ -125,6 +144,10 @@ pub fn prepare(
         CoreError::Input("0 grasps: no point of the view lies in front of its viewpoint".into())
     })?;
     let (c, support) = pre.remove_table(c, seed);
+    let band = pre.remove_plane.unwrap_or(0.005);
+    let credible = support.is_some_and(|s| {
+        pre.support_plane.is_some() || behind_share(&c.points, s, band) <= MAX_BEHIND_SUPPORT
+    });
     let clusters = euclidean_clusters(&c.points, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS);
     if clusters.is_empty() {
         return Err(CoreError::Input(format!(
@@ -168,6 +191,11 @@ pub fn prepare(
         image: &image,
         support,
         tol,
+        min_hidden: if credible {
+            MIN_HIDDEN_MOSTLY_SEEN
+        } else {
+            MIN_HIDDEN
+        },
     };
     let spacing = pre.voxel.unwrap_or(0.001).max(0.001);
     let observed = obs.points.len();
@@ -214,6 +242,7 @@ pub fn prepare(
         viewpoint,
         viewpoint_assumed: assumed,
         support_plane: support,
+        support_credible: credible,
         visibility_tolerance_m: tol,
         clusters: summaries,
     };
@@ -239,6 +268,18 @@ mod tests {
             normals: None,
             viewpoints,
         }
+    }
+
+    #[test]
+    fn a_support_with_the_scene_behind_it_is_no_credible_table() {
+        let table = [0.0, 0.0, 1.0, 0.0];
+        let above: Vec<P3> = (0..100).map(|i| [0.0, 0.0, 0.001 * i as f32]).collect();
+        assert_eq!(behind_share(&above, table, 0.005), 0.0);
+        let mut both = above.clone();
+        both.extend(above.iter().map(|p| [p[0], p[1], -p[2] - 0.006]));
+        assert!((behind_share(&both, table, 0.005) - 0.5).abs() < 1e-6);
+        assert!(behind_share(&both, table, 0.005) > MAX_BEHIND_SUPPORT);
+        assert_eq!(behind_share(&[], table, 0.005), 0.0);
     }
 
     #[test]
