@@ -1,7 +1,8 @@
 //! Completing what one camera could not see: the hidden side of each object hypothesised by mirror
 //! symmetry ([`symmetry`]), the faces it saw edge-on from its contour ([`walls`]), both checked
-//! against the free space the sensor observed ([`visibility`]). Used by `detect` on single views ([`crate::detect::views`]); the hypothesised
-//! points are always marked as such, never mixed silently with measurements.
+//! against the free space the sensor observed ([`visibility`]). Used by `detect` on single views
+//! ([`crate::detect::views`]); the hypothesised points are always marked as such, never mixed
+//! silently with measurements.
 pub mod symmetry;
 pub mod visibility;
 pub mod walls;
@@ -58,7 +59,10 @@ pub fn complete_cluster(
         normals: Vec::new(),
     };
     match plane {
-        None => out.why_not = Some("no mirror plane puts any mirrored point behind the observed surface".into()),
+        None => {
+            out.why_not =
+                Some("no mirror plane puts any mirrored point behind the observed surface".into())
+        }
         Some(p) if !p.completes(scene.min_hidden) => {
             out.why_not = Some(format!(
                 "no symmetry plane agrees with the view: the best puts {:.0} % of the mirrored points where the sensor saw free space, outside the object's outline or under the table, and {:.0} % behind the observed surface (limits {:.0} %, {:.0} %)",

@@ -10,8 +10,8 @@
 //! 0.28 → 0.34). A standing object (a mug, a bottle) mirrored top to bottom hypothesised nothing
 //! behind it either (GPD's `table_mug.pcd`: that plane won by confirming the upright sides, for
 //! any height). Mirroring the observed surface across the right plane puts a copy where the
-//! sensor could not look. The plane is
-//! searched, not assumed: every candidate is judged by what the sensor saw ([`RangeImage`]):
+//! sensor could not look. The plane is searched, not assumed: every candidate is judged by what
+//! the sensor saw ([`RangeImage`]):
 //!
 //! * a mirrored point in **observed empty space** (in front of the surface measured along its ray)
 //!   contradicts the measurement; one **outside every measured ray** contradicts the silhouette
@@ -263,7 +263,7 @@ fn score_planes(planes: &[MirrorPlane], probe: &[P3], scene: &Scene) -> Vec<Plan
 
 /// [`choose_plane`] over [`candidate_planes`], each scored on [`SCORE_POINTS`] of the cluster.
 /// The 1 200–4 400 candidates are first scored on [`COARSE_POINTS`]; for each of the two hidden
-/// shares a plane may complete ([`MIN_HIDDEN`], [`MIN_HIDDEN_MOSTLY_SEEN`]), a plane is dropped
+/// shares a plane may complete ([`MIN_HIDDEN`], [`Scene::min_hidden`]), a plane is dropped
 /// there only when its violations exceed the coarse fewest among those that could complete that
 /// share, or its hidden share falls short of it, by more than [`COARSE_MARGIN`]. Tested to
 /// choose the same planes as [`select_plane_exhaustive`] wherever either completes; a cluster

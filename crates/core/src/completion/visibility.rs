@@ -11,7 +11,7 @@
 //! from the depth image) so the same test works on organised and unorganised clouds, after crop,
 //! down-sampling and outlier removal, and in any frame.
 use crate::cloud::index::CloudIndex;
-use crate::geometry::{cross, dot, norm, normalize, sub, P3};
+use crate::geometry::{cross, dot, norm, normalize, scale, sub, P3};
 
 /// Largest side of the image (pixels): bounds memory whatever the cloud's spread.
 const MAX_SIDE: usize = 2048;
@@ -192,7 +192,7 @@ impl RangeImage {
         (norm(out) > 1e-3).then(|| {
             let ray = normalize(sub(p, self.viewpoint));
             Contour {
-                outward: normalize(sub(out, crate::geometry::scale(ray, dot(out, ray)))),
+                outward: normalize(sub(out, scale(ray, dot(out, ray)))),
                 behind,
             }
         })

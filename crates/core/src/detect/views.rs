@@ -81,7 +81,8 @@ pub fn visibility_tolerance(image: &RangeImage, range: f32) -> f32 {
 /// Largest share of the rest of the view that may lie behind a found support plane for it to be
 /// a credible table: a table carries the scene and nothing stands behind it, while a face of the
 /// object taken for the table (a view from table height, where the real table top returns
-/// nothing) has most of the object behind it.
+/// nothing) often has the object behind it. Not always: the hammer's handle face seen from table
+/// height has the whole view in front of it and passes.
 pub const MAX_BEHIND_SUPPORT: f32 = 0.25;
 
 /// Share of `points` more than `band` (m) behind `plane` (normal toward the camera).
@@ -127,7 +128,7 @@ pub struct SingleView {
     pub summary: SingleViewSummary,
 }
 
-pub const HYPOTHESIS: &str = "mirror symmetry: each object's observed surface mirrored across the plane (perpendicular to the table when one is found, else within 60° of the view ray) that puts the most mirrored points behind the observed surface and the fewest in observed free space, outside the object's outline or under the table; hypothesised points carry the mirrored outward normals";
+pub const HYPOTHESIS: &str = "mirror symmetry: each object's observed surface mirrored across the plane (perpendicular to the table when one is found, else within 60° of the view ray) that puts the most mirrored points behind the observed surface and the fewest in observed free space, outside the object's outline or under the table; hypothesised points carry the mirrored outward normals; the faces seen edge-on are added behind the object's contour, with the contour's outward direction as normal";
 
 /// Steps 1–4 of the module doc on `c` (cropped, down-sampled, outliers removed; table not yet
 /// removed). Returns the prepared cloud (observed points of every cluster, then the
