@@ -368,7 +368,7 @@ pub fn remove_plane_ransac(
 }
 
 /// Signed distance of `p` from the plane `[a, b, c, d]` (unit normal).
-fn signed_distance(plane: [f32; 4], p: P3) -> f32 {
+pub fn signed_distance(plane: [f32; 4], p: P3) -> f32 {
     dot([plane[0], plane[1], plane[2]], p) + plane[3]
 }
 

@@ -47,6 +47,7 @@
 //! outward normal ([`crate::detect::extract`]), so a patch cut on mirrored points is a patch of the
 //! mirrored surface in the same layout the network was trained on (tested in `tests.rs`).
 use super::visibility::{RangeImage, Space};
+use crate::cloud::preprocess::signed_distance;
 use crate::geometry::{add, any_perpendicular, cross, dot, normalize, scale, sub, P3};
 use rayon::prelude::*;
 
@@ -80,11 +81,12 @@ pub struct MirrorPlane {
 }
 
 impl MirrorPlane {
+    /// Signed distance of `p` from the plane (positive on the normal's side).
+    pub fn distance(&self, p: P3) -> f32 {
+        dot(self.normal, p) - self.offset
+    }
     pub fn reflect(&self, p: P3) -> P3 {
-        sub(
-            p,
-            scale(self.normal, 2.0 * (dot(self.normal, p) - self.offset)),
-        )
+        sub(p, scale(self.normal, 2.0 * self.distance(p)))
     }
     pub fn reflect_dir(&self, n: P3) -> P3 {
         sub(n, scale(self.normal, 2.0 * dot(self.normal, n)))
@@ -131,7 +133,7 @@ pub struct Scene<'a> {
 impl Scene<'_> {
     fn below_support(&self, p: P3) -> bool {
         self.support
-            .is_some_and(|s| dot([s[0], s[1], s[2]], p) + s[3] < -self.tol)
+            .is_some_and(|s| signed_distance(s, p) < -self.tol)
     }
 
     /// Whether a hypothesised point contradicts the view, is hidden, or neither.
@@ -151,7 +153,7 @@ fn score_plane(points: &[P3], plane: MirrorPlane, scene: &Scene) -> PlaneScore {
     let (mut hidden, mut bad, mut moved) = (0usize, 0usize, 0.0f32);
     for &p in points {
         let q = plane.reflect(p);
-        moved += 2.0 * (dot(plane.normal, p) - plane.offset).abs();
+        moved += 2.0 * plane.distance(p).abs();
         let (v, h) = scene.judge(q);
         bad += v as usize;
         hidden += h as usize;
@@ -298,6 +300,7 @@ pub fn select_plane(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
 
 /// [`choose_plane`] over every candidate scored on [`SCORE_POINTS`]: the reference
 /// [`select_plane`] must agree with.
+#[cfg(test)]
 pub fn select_plane_exhaustive(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
     let planes = candidate_planes(points, scene);
     choose_plane(

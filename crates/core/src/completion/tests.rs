@@ -26,10 +26,9 @@ fn to_box_surface(p: P3) -> f32 {
     outside + inside.abs()
 }
 
-/// The box seen from 30° up and 40° around, table included, noise-free.
-fn view() -> PointCloud {
-    let b = box_mesh(CENTRE, HALF);
-    let setup = SensorSetup {
+/// The default sensor without depth noise or quantisation.
+fn noise_free() -> SensorSetup {
+    SensorSetup {
         noise: crate::sensing::NoiseModel {
             sigma: 0.0,
             sigma_quadratic: 0.0,
@@ -37,8 +36,15 @@ fn view() -> PointCloud {
             ..SensorSetup::default().noise
         },
         ..Default::default()
-    };
-    single_view_cloud(&b, &setup, 30.0, 40.0, 0).unwrap().0
+    }
+}
+
+/// The box seen from 30° up and 40° around, table included, noise-free.
+fn view() -> PointCloud {
+    let b = box_mesh(CENTRE, HALF);
+    single_view_cloud(&b, &noise_free(), 30.0, 40.0, 0)
+        .unwrap()
+        .0
 }
 
 fn preprocess() -> Preprocess {
@@ -208,16 +214,7 @@ fn the_faces_a_box_shows_edge_on_are_hypothesised_from_its_silhouette() {
     // Seen square to its 40 mm face (camera on +x), the box's y faces, which a jaw closing along
     // y needs, are parallel to the view rays: no return, and no mirror image of anything seen.
     let b = box_mesh(CENTRE, HALF);
-    let setup = SensorSetup {
-        noise: crate::sensing::NoiseModel {
-            sigma: 0.0,
-            sigma_quadratic: 0.0,
-            quantisation: None,
-            ..SensorSetup::default().noise
-        },
-        ..Default::default()
-    };
-    let (cloud, _) = single_view_cloud(&b, &setup, 30.0, 0.0, 0).unwrap();
+    let (cloud, _) = single_view_cloud(&b, &noise_free(), 30.0, 0.0, 0).unwrap();
     let pre = preprocess();
     let c = pre.geometry_keeping_plane(cloud);
     let v = c.viewpoints[0];

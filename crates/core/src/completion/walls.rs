@@ -45,7 +45,7 @@ pub fn contour_walls(
     spacing: f32,
 ) -> Vec<(P3, P3)> {
     let eye = scene.image.viewpoint;
-    let camera_side = dot(plane.normal, eye) - plane.offset;
+    let camera_side = plane.distance(eye);
     points
         .par_iter()
         .zip(normals)
@@ -65,7 +65,7 @@ pub fn contour_walls(
                 if norm(face) < 0.3 || dot(ray, normalize(face)).abs() > EDGE_ON_COS {
                     return None;
                 }
-                let side = dot(plane.normal, p) - plane.offset;
+                let side = plane.distance(p);
                 let towards = dot(plane.normal, ray);
                 // Distance along the ray to the plane, when `p` is on the camera's side of it.
                 let to_plane = if side * camera_side > 0.0 && side * towards < 0.0 {

@@ -15,7 +15,7 @@
 //! The rest of the pipeline then runs on the completed cloud, as on a two-sided one; pairs stay
 //! within one object, and each grasp says which of its contacts were observed.
 use super::pipeline::Preprocess;
-use crate::cloud::preprocess::estimate_normals;
+use crate::cloud::preprocess::{estimate_normals, signed_distance};
 use crate::cloud::segmentation::{euclidean_clusters, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS};
 use crate::cloud::PointCloud;
 use crate::completion::symmetry::{MIN_HIDDEN, MIN_HIDDEN_MOSTLY_SEEN};
@@ -89,7 +89,7 @@ pub const MAX_BEHIND_SUPPORT: f32 = 0.25;
 fn behind_share(points: &[P3], plane: [f32; 4], band: f32) -> f32 {
     let behind = points
         .iter()
-        .filter(|p| plane[0] * p[0] + plane[1] * p[1] + plane[2] * p[2] + plane[3] < -band)
+        .filter(|&&p| signed_distance(plane, p) < -band)
         .count();
     behind as f32 / points.len().max(1) as f32
 }
@@ -145,9 +145,11 @@ pub fn prepare(
         CoreError::Input("0 grasps: no point of the view lies in front of its viewpoint".into())
     })?;
     let (c, support) = pre.remove_table(c, seed);
-    let band = pre.remove_plane.unwrap_or(0.005);
     let credible = support.is_some_and(|s| {
-        pre.support_plane.is_some() || behind_share(&c.points, s, band) <= MAX_BEHIND_SUPPORT
+        pre.support_plane.is_some()
+            || pre
+                .remove_plane
+                .is_some_and(|band| behind_share(&c.points, s, band) <= MAX_BEHIND_SUPPORT)
     });
     let clusters = euclidean_clusters(&c.points, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS);
     if clusters.is_empty() {
