@@ -179,10 +179,33 @@ fn volume_spacing(points: &[P3], count: usize) -> f32 {
 /// `k` is raised to at least 3). Orientation: toward the viewpoint that measured the point when
 /// the cloud has viewpoints ([`measuring_view`]); else the sign of the existing normals when
 /// present; else away from the centroid. Non-finite points get a zero normal.
+///
+/// The neighbours come from a [`UniformGrid`] fitted for `k` (the same lists, in the same order,
+/// as the kd-tree's, at about a third of its time on a depth image); the points it cannot answer
+/// exactly ask the kd-tree.
 pub fn estimate_normals(cloud: &mut PointCloud, k: usize) {
+    let k = k.max(3);
     let index = CloudIndex::new(&cloud.points);
     let all: Vec<usize> = (0..cloud.points.len()).collect();
-    cloud.normals = Some(estimate_normals_at(cloud, &index, k, &all));
+    let points = &cloud.points;
+    let count = index.len();
+    let (near, exact) = if count > k {
+        UniformGrid::fitted_for_k(points, volume_spacing(points, count), k)
+            .nearest_indices_all(points, k)
+    } else {
+        (Vec::new(), vec![false; points.len()])
+    };
+    let neighbours = |i: usize| -> Vec<usize> {
+        if exact[i] {
+            near[i * k..(i + 1) * k]
+                .iter()
+                .map(|&j| j as usize)
+                .collect()
+        } else {
+            index.nearest(&points[i], k)
+        }
+    };
+    cloud.normals = Some(normals_with(cloud, &index, &all, neighbours));
 }
 
 /// [`estimate_normals`] for the points `which` only (detection needs normals at its sampled
@@ -194,6 +217,16 @@ pub fn estimate_normals_at(
     which: &[usize],
 ) -> Vec<P3> {
     let k = k.max(3);
+    normals_with(cloud, index, which, |i| index.nearest(&cloud.points[i], k))
+}
+
+/// The normals at `which` from the neighbour lists `neighbours` gives (see [`estimate_normals`]).
+fn normals_with(
+    cloud: &PointCloud,
+    index: &CloudIndex,
+    which: &[usize],
+    neighbours: impl Fn(usize) -> Vec<usize> + Sync,
+) -> Vec<P3> {
     let centroid = crate::geometry::mean(cloud.points.iter().copied().filter(is_finite3));
     let old = cloud
         .normals
@@ -223,11 +256,7 @@ pub fn estimate_normals_at(
             if !is_finite3(&p) {
                 return [0.0; 3];
             }
-            let nb: Vec<P3> = index
-                .nearest(&p, k)
-                .into_iter()
-                .map(|j| points[j])
-                .collect();
+            let nb: Vec<P3> = neighbours(i).into_iter().map(|j| points[j]).collect();
             let n = pca(&nb).1[2];
             let toward = if let Some(v) = measuring_view(&views, p, n) {
                 sub(v, p)
@@ -632,6 +661,44 @@ mod tests {
             assert_eq!(got.len(), want.len(), "{name}");
             assert!(got == want, "{name}: other points kept");
             assert!(want.len() < c.points.len(), "{name}: nothing removed");
+        }
+    }
+
+    /// Normals from the grid's neighbour lists are the kd-tree's, bit for bit, on real scans
+    /// (1 mm voxels, k = 30 as `detect` uses) and on a synthetic sheet with outliers.
+    #[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
+    #[test]
+    fn grid_normals_equal_the_kd_tree_normals() {
+        let mut clouds: Vec<(String, PointCloud)> = [
+            "scenes/gpd/table_mug.pcd",
+            "scenes/gpd/krylon.pcd",
+            "scenes/graspnet6dof_mustard/object_pc.npy",
+            "meshes/ycb/003_cracker_box.ply",
+        ]
+        .iter()
+        .map(|rel| {
+            let mut c = load_cloud(&data(rel), &LoadOptions::default()).unwrap().0;
+            c.normals = None;
+            (rel.to_string(), voxel_downsample(&c, 0.001))
+        })
+        .collect();
+        let mut sheet = grid_plane(150, 0.001, 0.0);
+        sheet.extend([[1.0, 1.0, 1.0], [0.05, 0.05, 0.02], [f32::NAN, 0.0, 0.0]]);
+        clouds.push(("sheet".into(), cloud(sheet)));
+        for (name, c) in &clouds {
+            let mut grid = c.clone();
+            estimate_normals(&mut grid, 30);
+            let index = CloudIndex::new(&c.points);
+            let all: Vec<usize> = (0..c.points.len()).collect();
+            let tree = estimate_normals_at(c, &index, 30, &all);
+            let got = grid.normals.unwrap();
+            let differ = got.iter().zip(&tree).filter(|(a, b)| a != b).count();
+            assert_eq!(
+                differ,
+                0,
+                "{name}: {differ} of {} normals differ",
+                tree.len()
+            );
         }
     }
 
