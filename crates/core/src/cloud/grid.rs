@@ -151,8 +151,9 @@ impl UniformGrid {
 
     /// The `k` smallest `key(squared distance, index)` of the points within one edge of each
     /// point (itself only if `with_self`), ascending; `k` times `none` (a key no point has) where
-    /// fewer than `k` lie within one edge or `tie` holds for the `k`-th key and the next (not exact). The block of one cell serves all its points, so
-    /// a cell's 27 neighbours are looked up once per cell rather than once per point.
+    /// fewer than `k` lie within one edge, or where `tie` holds for the `k`-th key and the next
+    /// (not exact). The block of one cell serves all its points, so a cell's 27 neighbours are
+    /// looked up once per cell rather than once per point.
     fn nearest_all<K>(
         &self,
         points: &[P3],
@@ -165,8 +166,6 @@ impl UniformGrid {
     where
         K: Ord + Copy + Send + Sync,
     {
-        let check_ties = tie.is_some();
-        let tie = |a, b| tie.as_ref().is_some_and(|t| t(a, b));
         let mut out = vec![none; points.len() * k];
         let mut exact = vec![false; points.len()];
         if k == 0 {
@@ -232,17 +231,22 @@ impl UniformGrid {
                             found.extend(std::iter::repeat_n(none, k));
                             continue;
                         }
-                        if s.near.len() > k && check_ties {
-                            // The k + 1 smallest, the (k + 1)-th at index k.
-                            s.near.select_nth_unstable(k);
-                            let next = s.near[k];
-                            let kth = *s.near[..k].iter().max().expect("k ≥ 1");
-                            if tie(kth, next) {
-                                found.extend(std::iter::repeat_n(none, k));
-                                continue;
+                        if s.near.len() > k {
+                            match &tie {
+                                // The k + 1 smallest, the (k + 1)-th at index k.
+                                Some(tie) => {
+                                    s.near.select_nth_unstable(k);
+                                    let next = s.near[k];
+                                    let kth = *s.near[..k].iter().max().expect("k ≥ 1");
+                                    if tie(kth, next) {
+                                        found.extend(std::iter::repeat_n(none, k));
+                                        continue;
+                                    }
+                                }
+                                None => {
+                                    s.near.select_nth_unstable(k - 1);
+                                }
                             }
-                        } else if s.near.len() > k {
-                            s.near.select_nth_unstable(k - 1);
                         }
                         let nearest = &mut s.near[..k];
                         nearest.sort_unstable();

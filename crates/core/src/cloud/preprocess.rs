@@ -101,8 +101,8 @@ pub fn voxel_downsample(cloud: &PointCloud, voxel: f32) -> PointCloud {
 }
 
 /// Positions `0..keys.len()` sorted by (key, position). Keys within 2²¹ voxels of each other on
-/// every axis (2 km of 1 mm voxels) sort as one 128-bit integer each, twice as fast as the
-/// triples.
+/// every axis (2 km of 1 mm voxels) sort as one 128-bit integer each, faster than the triples
+/// (`table_mug`'s voxel grid 9.0 → 7.6 ms).
 fn voxel_order(keys: &[[i64; 3]]) -> Vec<usize> {
     let (mut lo, mut hi) = ([i64::MAX; 3], [i64::MIN; 3]);
     for k in keys {
@@ -209,8 +209,8 @@ fn volume_spacing(points: &[P3], count: usize) -> f32 {
 /// present; else away from the centroid. Non-finite points get a zero normal.
 ///
 /// The neighbours come from a [`UniformGrid`] fitted for `k` (the same lists, in the same order,
-/// as the kd-tree's, at about a third of its time on a depth image); the points it cannot answer
-/// exactly ask the kd-tree.
+/// as the kd-tree's, in about two thirds of its time); the points it cannot answer exactly ask
+/// the kd-tree.
 pub fn estimate_normals(cloud: &mut PointCloud, k: usize) {
     let k = k.max(3);
     let index = CloudIndex::new(&cloud.points);

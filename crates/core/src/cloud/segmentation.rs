@@ -25,6 +25,7 @@ fn joined(a: &P3, b: &P3, tolerance2: f32) -> bool {
     d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= tolerance2
 }
 
+/// The union–find root of cell `c`, halving the path on the way.
 fn root(parent: &mut [u32], mut c: u32) -> u32 {
     while parent[c as usize] != c {
         let up = parent[parent[c as usize] as usize];
@@ -73,32 +74,30 @@ pub fn euclidean_clusters(points: &[P3], tolerance: f32, min_points: usize) -> V
         }
     }
     let mut parent: Vec<u32> = (0..runs.len() as u32).collect();
-    {
-        let offsets: Vec<[i32; 3]> = (-reach..=reach)
-            .flat_map(|x| {
-                (-reach..=reach).flat_map(move |y| (-reach..=reach).map(move |z| [x, y, z]))
-            })
-            .filter(|&o| o > [0, 0, 0])
-            .collect();
-        for (a, &(a0, a1)) in runs.iter().enumerate() {
-            let ka = keyed[a0].0;
-            for o in &offsets {
-                let Some(&b) = cell_of.get(&[ka[0] + o[0], ka[1] + o[1], ka[2] + o[2]]) else {
-                    continue;
-                };
-                let (ra, rb) = (root(&mut parent, a as u32), root(&mut parent, b));
-                if ra == rb {
-                    continue;
-                }
-                let (b0, b1) = runs[b as usize];
-                let linked = keyed[a0..a1].iter().any(|&(_, i)| {
-                    keyed[b0..b1]
-                        .iter()
-                        .any(|&(_, j)| joined(&points[i as usize], &points[j as usize], tolerance2))
-                });
-                if linked {
-                    parent[ra.max(rb) as usize] = ra.min(rb);
-                }
+    // Each pair of cells once: the offsets after (0, 0, 0) in lexicographic order.
+    let offsets: Vec<[i32; 3]> = (-reach..=reach)
+        .flat_map(|x| (-reach..=reach).flat_map(move |y| (-reach..=reach).map(move |z| [x, y, z])))
+        .filter(|&o| o > [0, 0, 0])
+        .collect();
+    for (a, &(a0, a1)) in runs.iter().enumerate() {
+        let ka = keyed[a0].0;
+        for o in &offsets {
+            let at = [0, 1, 2].map(|c| ka[c].saturating_add(o[c]));
+            let Some(&b) = cell_of.get(&at) else {
+                continue;
+            };
+            let (ra, rb) = (root(&mut parent, a as u32), root(&mut parent, b));
+            if ra == rb {
+                continue;
+            }
+            let (b0, b1) = runs[b as usize];
+            let linked = keyed[a0..a1].iter().any(|&(_, i)| {
+                keyed[b0..b1]
+                    .iter()
+                    .any(|&(_, j)| joined(&points[i as usize], &points[j as usize], tolerance2))
+            });
+            if linked {
+                parent[ra.max(rb) as usize] = ra.min(rb);
             }
         }
     }
