@@ -57,6 +57,27 @@ impl UniformGrid {
         }
     }
 
+    /// Number of indexed (finite) points: the length of the ranges [`UniformGrid::cells`] gives.
+    pub(crate) fn len(&self) -> usize {
+        self.order.len()
+    }
+
+    /// The occupied cells, in no particular order: key and range of its points' slots (the
+    /// start is unique to the cell).
+    pub(crate) fn cells(&self) -> impl Iterator<Item = ([i32; 3], (u32, u32))> + '_ {
+        self.cells.iter().map(|(&key, &range)| (key, range))
+    }
+
+    /// The range of the cell `key`, when it is occupied.
+    pub(crate) fn cell(&self, key: [i32; 3]) -> Option<(u32, u32)> {
+        self.cells.get(&key).copied()
+    }
+
+    /// The point indices of a cell's range.
+    pub(crate) fn members(&self, (a, b): (u32, u32)) -> &[u32] {
+        &self.order[a as usize..b as usize]
+    }
+
     /// A grid whose edge is fitted to the cloud's density: a first grid of edge `guess`, then the
     /// edge rescaled so that the median occupied cell holds about [`POINTS_PER_CELL`] points
     /// (on a surface the count grows with the square of the edge).

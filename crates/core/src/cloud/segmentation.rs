@@ -2,13 +2,13 @@
 //! objects on it are the connected components of the cloud under "closer than `tolerance`". Each
 //! cluster is completed on its own and every grasp says which cluster it holds.
 //!
-//! The components are found on a grid (as grid-based DBSCAN does) rather than by region growing
-//! with a radius query per point: cells are small enough that any two points of one cell are
-//! joined, so only pairs of cells need a test, each ending at the first joined pair of points and
-//! skipped once the two cells are already one component. The same components, at a fraction of
-//! the time (a test ties it to region growing on the kd-tree).
+//! The components are found on a grid ([`UniformGrid`], as grid-based DBSCAN does) rather than
+//! by region growing with a radius query per point: cells are small enough that any two points of
+//! one cell are joined, so only pairs of cells need a test, each ending at the first joined pair
+//! of points and skipped once the two cells are already one component. The same components, at a
+//! fraction of the time (a test ties it to region growing on the kd-tree).
+use super::grid::UniformGrid;
 use crate::geometry::P3;
-use rustc_hash::FxHashMap;
 
 /// Neighbour distance that joins two points into one object (m): above the spacing of a 1 mm
 /// voxel cloud with a missing pixel or two at 1 m (≈ 1.7 mm per pixel), below the gap a removed
@@ -54,47 +54,27 @@ pub fn euclidean_clusters(points: &[P3], tolerance: f32, min_points: usize) -> V
     // Any two points of one cell are less than edge·√3 apart; the margin covers rounding.
     let edge = tolerance / 3f32.sqrt() * (1.0 - 1e-3);
     let reach = (tolerance / edge).ceil() as i32;
-    let key = |p: &P3| p.map(|v| (v / edge).floor() as i32);
-    let mut keyed: Vec<([i32; 3], u32)> = points
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| finite(p))
-        .map(|(i, p)| (key(p), i as u32))
-        .collect();
-    keyed.sort_unstable();
-    // Cells as runs of `keyed`.
-    let mut runs: Vec<(usize, usize)> = Vec::new();
-    let mut cell_of: FxHashMap<[i32; 3], u32> = FxHashMap::default();
-    let mut start = 0;
-    for k in 1..=keyed.len() {
-        if k == keyed.len() || keyed[k].0 != keyed[start].0 {
-            cell_of.insert(keyed[start].0, runs.len() as u32);
-            runs.push((start, k));
-            start = k;
-        }
-    }
-    let mut parent: Vec<u32> = (0..runs.len() as u32).collect();
+    let grid = UniformGrid::new(points, edge);
+    // Union–find over cells, each named by the start of its range.
+    let mut parent: Vec<u32> = (0..grid.len() as u32).collect();
     // Each pair of cells once: the offsets after (0, 0, 0) in lexicographic order.
     let offsets: Vec<[i32; 3]> = (-reach..=reach)
         .flat_map(|x| (-reach..=reach).flat_map(move |y| (-reach..=reach).map(move |z| [x, y, z])))
         .filter(|&o| o > [0, 0, 0])
         .collect();
-    for (a, &(a0, a1)) in runs.iter().enumerate() {
-        let ka = keyed[a0].0;
+    for (key, a) in grid.cells() {
         for o in &offsets {
-            let at = [0, 1, 2].map(|c| ka[c].saturating_add(o[c]));
-            let Some(&b) = cell_of.get(&at) else {
+            let Some(b) = grid.cell([0, 1, 2].map(|c| key[c].saturating_add(o[c]))) else {
                 continue;
             };
-            let (ra, rb) = (root(&mut parent, a as u32), root(&mut parent, b));
+            let (ra, rb) = (root(&mut parent, a.0), root(&mut parent, b.0));
             if ra == rb {
                 continue;
             }
-            let (b0, b1) = runs[b as usize];
-            let linked = keyed[a0..a1].iter().any(|&(_, i)| {
-                keyed[b0..b1]
+            let linked = grid.members(a).iter().any(|&i| {
+                grid.members(b)
                     .iter()
-                    .any(|&(_, j)| joined(&points[i as usize], &points[j as usize], tolerance2))
+                    .any(|&j| joined(&points[i as usize], &points[j as usize], tolerance2))
             });
             if linked {
                 parent[ra.max(rb) as usize] = ra.min(rb);
@@ -103,12 +83,12 @@ pub fn euclidean_clusters(points: &[P3], tolerance: f32, min_points: usize) -> V
     }
     // Members per component, point by point: ascending, components in order of first point.
     let mut cell_by_point = vec![u32::MAX; points.len()];
-    for (c, &(a, b)) in runs.iter().enumerate() {
-        for &(_, i) in &keyed[a..b] {
-            cell_by_point[i as usize] = c as u32;
+    for (_, range) in grid.cells() {
+        for &i in grid.members(range) {
+            cell_by_point[i as usize] = range.0;
         }
     }
-    let mut slot: Vec<u32> = vec![u32::MAX; runs.len()];
+    let mut slot: Vec<u32> = vec![u32::MAX; grid.len()];
     let mut clusters: Vec<Vec<usize>> = Vec::new();
     for (i, &c) in cell_by_point.iter().enumerate() {
         if c == u32::MAX {
