@@ -129,6 +129,7 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
            voxel_mm: float = 1.0, keep_outliers: bool = False,
            crop: Optional[Sequence[float]] = None, remove_plane_mm: Optional[float] = None,
            support_plane: Optional[Sequence[float]] = None,
+           up: Optional[Sequence[float]] = None,
            frame: str = "input") -> Grasps:
     """Ranked, collision-checked grasps on a cloud, as ``rcvgrasp detect`` finds them.
 
@@ -141,7 +142,9 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
     ``"thesis"``; ``ranking`` ``"friction-margin"`` (scores weighted by the chance that
     friction holds) or ``"score"``; the preprocessing ``voxel_mm``, ``keep_outliers``, ``crop`` (x0, y0, z0, x1,
     y1, z1 in metres), ``remove_plane_mm`` and ``support_plane`` (a, b, c, d of the known table
-    plane a x + b y + c z + d = 0 in metres, used instead of finding it). Raises ``ValueError`` for a bad array (shape,
+    plane a x + b y + c z + d = 0 in metres, used instead of finding it) or ``up`` (x, y, z: the
+    direction against gravity, from an IMU or the camera mount: the table is then found among
+    horizontal planes only, or put under the scene when none is seen). Raises ``ValueError`` for a bad array (shape,
     dtype, NaN/inf, empty) or option, ``OSError`` for an unreadable gripper or weights file.
     """
     points, normals, viewpoints, name = _cloud_parts(points, normals)
@@ -161,12 +164,16 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
         if len(support_plane) != 4:
             raise ValueError(
                 f"support_plane needs 4 numbers (a, b, c, d), got {len(support_plane)}")
+    if up is not None:
+        up = [float(x) for x in up]
+        if len(up) != 3:
+            raise ValueError(f"up needs 3 numbers (x, y, z), got {len(up)}")
     doc, rows = _native.detect(
         pts, nrm, vps, _gripper(gripper), scorer=scorer, model=model,
         weights=None if weights is None else os.fspath(weights), samples=samples, seed=seed,
         threshold=threshold, top=top, pairing=pairing, ranking=ranking, sampling=sampling,
         patch_mode=patch_mode, all_pairs=all_pairs, voxel_mm=voxel_mm,
         keep_outliers=keep_outliers, crop=crop, remove_plane_mm=remove_plane_mm,
-        support_plane=support_plane, frame=frame,
+        support_plane=support_plane, up=up, frame=frame,
         inputs=[name if isinstance(name, str) else "<array>"])
     return Grasps._from_native(doc, rows)

@@ -69,7 +69,7 @@ impl Scorer {
 /// Runs detection; returns the JSON document (`detect --out`'s schema) and the `K×17`
 /// GraspGroup rows as float32 bytes.
 #[pyfunction]
-#[pyo3(signature = (points, normals, viewpoints, gripper, *, scorer, model, weights, samples, seed, threshold, top, pairing, ranking, sampling, patch_mode, all_pairs, voxel_mm, keep_outliers, crop, remove_plane_mm, support_plane, frame, inputs))]
+#[pyo3(signature = (points, normals, viewpoints, gripper, *, scorer, model, weights, samples, seed, threshold, top, pairing, ranking, sampling, patch_mode, all_pairs, voxel_mm, keep_outliers, crop, remove_plane_mm, support_plane, up, frame, inputs))]
 #[allow(clippy::too_many_arguments)] // one argument per keyword of `rcvgrasp.detect`
 pub fn detect(
     py: Python<'_>,
@@ -94,6 +94,7 @@ pub fn detect(
     crop: Option<[f32; 6]>,
     remove_plane_mm: Option<f32>,
     support_plane: Option<[f32; 4]>,
+    up: Option<[f32; 3]>,
     frame: String,
     inputs: Vec<String>,
 ) -> PyResult<(String, Py<PyBytes>)> {
@@ -112,6 +113,7 @@ pub fn detect(
         crop,
         remove_plane_mm,
         support_plane,
+        up,
         // One viewpoint → the single-view path, as in the CLI (`--views auto`).
         ..DetectOptions::default()
     };

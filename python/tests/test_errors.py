@@ -58,6 +58,8 @@ def test_bad_normals_and_viewpoints():
         ({"crop": [1, 0, 0, 0, 1, 1]}, "crop needs x0<x1"),
         ({"support_plane": [0, 0, 1]}, "support_plane needs 4 numbers"),
         ({"support_plane": [0, 0, 0, 1]}, "non-zero normal"),
+        ({"up": [0, 0]}, "up needs 3 numbers"),
+        ({"up": [0, 0, 0]}, "non-zero direction"),
         ({"pairing": "any"}, "unknown pairing `any`"),
         ({"ranking": "best"}, "unknown ranking `best`"),
         ({"sampling": "grid"}, "unknown sampling"),

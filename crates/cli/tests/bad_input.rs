@@ -675,3 +675,16 @@ fn support_plane_needs_four_numbers_and_a_normal() {
         "non-zero normal",
     );
 }
+
+#[test]
+fn up_needs_three_numbers_and_a_direction() {
+    let demo = demo();
+    refused(
+        &detect(&demo, &["--up", "0,0"]),
+        "--up takes three numbers x,y,z (the direction against gravity), got 2",
+    );
+    refused(
+        &detect(&demo, &["--up", "0,0,0"]),
+        "up needs a finite, non-zero direction",
+    );
+}

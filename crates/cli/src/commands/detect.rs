@@ -137,6 +137,13 @@ pub struct Args {
     /// 5) and those beyond it are removed, and on a single view it stays an obstacle.
     #[arg(long, value_delimiter = ',', num_args = 1, allow_hyphen_values = true)]
     pub support_plane: Option<Vec<f32>>,
+    /// The direction against gravity in the cloud's frame (x,y,z, after --extrinsic), when known
+    /// from a camera IMU or a calibrated mount: the table (as --remove-plane-mm, default band 5
+    /// mm) is then found among planes within 10° of horizontal only, and when the camera sees no
+    /// table top (at table height) it is put under the scene's lowest points. Ignored with
+    /// --support-plane.
+    #[arg(long, value_delimiter = ',', num_args = 1, allow_hyphen_values = true)]
+    pub up: Option<Vec<f32>>,
     /// One view (hidden sides hypothesised by mirror symmetry, marked in the output) or several.
     #[arg(long, value_enum, default_value = "auto")]
     pub views: ViewsArg,
@@ -268,10 +275,11 @@ pub fn options(a: &Args) -> DetectOptions {
         ranking: a.ranking.into(),
         voxel_mm: a.voxel_mm,
         keep_outliers: a.keep_outliers,
-        // `run` refuses any other count than six (crop) or four (support plane).
+        // `run` refuses any other count than six (crop), four (support plane) or three (up).
         crop: exactly(&a.crop),
         remove_plane_mm: a.remove_plane_mm,
         support_plane: exactly(&a.support_plane),
+        up: exactly(&a.up),
         views: a.views.into(),
         completion: !a.no_completion,
     }
@@ -397,6 +405,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         anyhow::bail!(
             "--support-plane takes four numbers a,b,c,d (a x + b y + c z + d = 0), got {}",
             p.len()
+        );
+    }
+    if let Some(u) = a.up.as_ref().filter(|u| u.len() != 3) {
+        anyhow::bail!(
+            "--up takes three numbers x,y,z (the direction against gravity), got {}",
+            u.len()
         );
     }
     let gripper = Gripper::load(&a.gripper)?;

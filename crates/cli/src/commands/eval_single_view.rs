@@ -45,6 +45,7 @@ pub fn run(
     let methods = [
         SingleMethod::Scorer(model),
         SingleMethod::ScorerTableGiven(model),
+        SingleMethod::ScorerUpGiven(model),
         SingleMethod::AntipodalObserved,
         SingleMethod::AntipodalCompleted,
     ];
@@ -172,7 +173,7 @@ fn markdown(
     let _ = writeln!(s, "# Single-view object evaluation\n");
     let _ = writeln!(
         s,
-        "`rcvgrasp eval-objects --meshes {} --single-view` ({seconds:.0} s). Each mesh stands on a table (its lowest point on the plane), one simulated depth camera (640×480, f = 615 px, 0.5 m from the bounding-box centre, σ(z) = 0.5 mm + 1.5 mm/m²·z², dropout beyond 75° incidence, 0.5 mm steps) looks at it from the elevations and azimuths below, table included. `detect`'s single-view path: table removed (RANSAC, {:.0} mm band) and kept as an obstacle (`model (table given)`: the true table plane passed as `--support-plane` instead), Euclidean clusters, hidden side completed by mirror symmetry, {} contacts, top {} collision-free grasps for `{}`. Validity on the true mesh as in `report.md` (real contacts, opening, gripper–mesh collision, force closure at μ = 0.5) and the gripper must stay above the table. P@10 charges missing grasps as failures.\n",
+        "`rcvgrasp eval-objects --meshes {} --single-view` ({seconds:.0} s). Each mesh stands on a table (its lowest point on the plane), one simulated depth camera (640×480, f = 615 px, 0.5 m from the bounding-box centre, σ(z) = 0.5 mm + 1.5 mm/m²·z², dropout beyond 75° incidence, 0.5 mm steps) looks at it from the elevations and azimuths below, table included. `detect`'s single-view path: table removed (RANSAC, {:.0} mm band) and kept as an obstacle (`model (table given)`: the true table plane passed as `--support-plane` instead; `model (up given)`: only the direction against gravity passed as `--up`, 2° off the true table normal, the table found among planes within 10° of horizontal or put under the scene), Euclidean clusters, hidden side completed by mirror symmetry, {} contacts, top {} collision-free grasps for `{}`. Validity on the true mesh as in `report.md` (real contacts, opening, gripper–mesh collision, force closure at μ = 0.5) and the gripper must stay above the table. P@10 charges missing grasps as failures.\n",
         root.display(),
         cfg.preprocess.remove_plane.unwrap_or(0.0) * 1e3,
         cfg.samples,

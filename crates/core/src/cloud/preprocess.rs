@@ -26,7 +26,8 @@ fn dist2(a: P3, b: P3) -> f32 {
     dot(d, d)
 }
 
-fn subset(cloud: &PointCloud, keep: &[usize]) -> PointCloud {
+/// The points (and normals) of `cloud` at `keep`, in that order.
+pub fn subset(cloud: &PointCloud, keep: &[usize]) -> PointCloud {
     PointCloud {
         points: keep.iter().map(|&i| cloud.points[i]).collect(),
         normals: cloud
@@ -360,6 +361,88 @@ pub fn remove_plane_ransac(
     iterations: usize,
     seed: u64,
 ) -> (PointCloud, Option<[f32; 4]>) {
+    ransac_plane(cloud, distance, iterations, seed, None)
+}
+
+/// Largest angle (°) between a table's normal and the given up direction: an IMU or a calibrated
+/// camera mount knows gravity within a degree or two, and a table is level within a few more.
+pub const UP_TOLERANCE_DEG: f32 = 10.0;
+/// Smallest share of the points a horizontal plane must hold to be taken for the table; with
+/// fewer (a camera at table height sees no table top) the support is put under the scene instead.
+pub const MIN_TABLE_SHARE: f32 = 0.05;
+/// Share of the points that may lie below the support (by more than the inlier distance): it
+/// carries the scene, so beneath it the camera sees only noise. A level slice through an object
+/// seen from the side (a round bottom) holds as many points as the strip of table such a camera
+/// sees, but has the object's lowest part below it; the fallback support goes under all but this
+/// share (a lone noisy point does not set the table's height).
+pub const BELOW_SUPPORT_SHARE: f32 = 0.01;
+
+/// The table under a scene whose up direction (against gravity, any length) is known: the plane
+/// with the most inliers among RANSAC's hypotheses whose normal lies within
+/// [`UP_TOLERANCE_DEG`] of `up` (PCL's perpendicular-plane model) and with at most
+/// [`BELOW_SUPPORT_SHARE`] of the points below them, when it holds at least
+/// [`MIN_TABLE_SHARE`] of the points; else the plane perpendicular to `up` with that share below
+/// it, on which the objects rest. (A floor seen past the table's edge then takes the table's
+/// place: crop it away.) Returns the cloud without the
+/// table's points (within `distance`; under the lowest points, those beyond it too) and the plane,
+/// its normal along `up`; `None` for a zero or non-finite `up` or a cloud without finite points.
+pub fn remove_support_under(
+    cloud: &PointCloud,
+    distance: f32,
+    iterations: usize,
+    seed: u64,
+    up: P3,
+) -> (PointCloud, Option<[f32; 4]>) {
+    let n = norm(up);
+    if !(n.is_finite() && n > 0.0) {
+        return (cloud.clone(), None);
+    }
+    let up = scale(up, 1.0 / n);
+    let along_up = |p: [f32; 4]| {
+        if dot([p[0], p[1], p[2]], up) < 0.0 {
+            p.map(|v| -v)
+        } else {
+            p
+        }
+    };
+    let finite = cloud.points.iter().filter(|p| is_finite3(p)).count();
+    let (rest, found) = ransac_plane(cloud, distance, iterations, seed, Some(up));
+    if let Some(plane) = found {
+        if (finite - rest.points.len()) as f32 >= MIN_TABLE_SHARE * finite as f32 {
+            return (rest, Some(along_up(plane)));
+        }
+    }
+    let mut heights: Vec<f32> = cloud
+        .points
+        .iter()
+        .filter(|p| is_finite3(p))
+        .map(|&p| dot(up, p))
+        .collect();
+    if heights.is_empty() {
+        return (rest, None);
+    }
+    let k = ((heights.len() as f32 * BELOW_SUPPORT_SHARE) as usize).min(heights.len() - 1);
+    let (_, &mut low, _) = heights.select_nth_unstable_by(k, f32::total_cmp);
+    let plane = [up[0], up[1], up[2], -low];
+    let keep: Vec<usize> = (0..cloud.points.len())
+        .filter(|&i| {
+            is_finite3(&cloud.points[i]) && signed_distance(plane, cloud.points[i]) > distance
+        })
+        .collect();
+    (subset(cloud, &keep), Some(plane))
+}
+
+/// [`remove_plane_ransac`]; with `up`, hypotheses whose normal is more than [`UP_TOLERANCE_DEG`]
+/// from it, or with more than [`BELOW_SUPPORT_SHARE`] of the probed points below them, are passed
+/// over (they still take their random draws).
+fn ransac_plane(
+    cloud: &PointCloud,
+    distance: f32,
+    iterations: usize,
+    seed: u64,
+    up: Option<P3>,
+) -> (PointCloud, Option<[f32; 4]>) {
+    let min_cos = UP_TOLERANCE_DEG.to_radians().cos();
     let pts = &cloud.points;
     let finite: Vec<usize> = (0..pts.len()).filter(|&i| is_finite3(&pts[i])).collect();
     if finite.len() < 3 || iterations == 0 || !(distance.is_finite() && distance > 0.0) {
@@ -391,6 +474,18 @@ pub fn remove_plane_ransac(
         }
         let u = scale(nrm, 1.0 / len);
         let plane = [u[0], u[1], u[2], -dot(u, pts[a])];
+        if let Some(up) = up {
+            // Level, with the scene standing on it.
+            let cos = dot(u, up);
+            let plane = if cos < 0.0 { plane.map(|v| -v) } else { plane };
+            let below = probe
+                .iter()
+                .filter(|&&i| signed_distance(plane, pts[i]) < -distance)
+                .count();
+            if cos.abs() < min_cos || below as f32 > BELOW_SUPPORT_SHARE * probe.len() as f32 {
+                continue;
+            }
+        }
         hypotheses.push((plane, count_inliers(pts, &probe, plane, distance)));
     }
     // Finalists: the best on the subset (a stable sort keeps the drawing order among equals).
@@ -488,6 +583,41 @@ pub fn remove_given_plane(
 mod tests {
     use super::*;
     use crate::cloud::io::{load_cloud, load_pcd, sample_mesh, tests::data, LoadOptions, Units};
+
+    #[test]
+    fn a_known_up_takes_the_horizontal_plane_over_a_larger_wall_or_the_lowest_points() {
+        // A 2 × 2 cm² table at z = 0 in front of a 4 × 4 cm² wall at x = 0.05: RANSAC alone
+        // takes the wall; told up (+z, any length), the table.
+        let mut pts = grid_plane(20, 0.001, 0.0);
+        for i in 0..40 {
+            for j in 0..40 {
+                pts.push([0.05, i as f32 * 0.001, 0.001 + j as f32 * 0.001]);
+            }
+        }
+        let c = PointCloud {
+            viewpoints: vec![[-0.5, 0.0, 0.3]],
+            ..cloud(pts.clone())
+        };
+        let wall = remove_plane_ransac(&c, 0.0005, 200, 1).1.unwrap();
+        assert!(wall[0].abs() > 0.99, "{wall:?}");
+        let (rest, table) = remove_support_under(&c, 0.0005, 200, 1, [0.0, 0.0, 2.0]);
+        let table = table.unwrap();
+        assert!(table[2] > 0.99 && table[3].abs() < 1e-4, "{table:?}");
+        assert_eq!(rest.points.len(), 1600);
+        // Without the table no horizontal plane holds 5 % of the points: the support goes under
+        // the lowest 1 % (the wall's bottom row, at z = 1 mm), and that row goes with it.
+        let c = PointCloud {
+            points: pts[400..].to_vec(),
+            ..c
+        };
+        let (rest, under) = remove_support_under(&c, 0.0005, 200, 1, [0.0, 0.0, 1.0]);
+        let under = under.unwrap();
+        assert_eq!(under, [0.0, 0.0, 1.0, -0.001]);
+        assert_eq!(rest.points.len(), 1560);
+        assert!(remove_support_under(&c, 0.0005, 200, 1, [0.0; 3])
+            .1
+            .is_none());
+    }
 
     fn grid_plane(n: usize, spacing: f32, z: f32) -> Vec<P3> {
         let mut v = Vec::new();

@@ -169,6 +169,60 @@ fn a_view_from_table_height_keeps_the_given_table() {
 }
 
 #[test]
+fn told_which_way_is_up_a_view_from_table_height_finds_the_table_or_puts_it_under_the_box() {
+    // Up is the table's normal; given 2° off it, the table search keeps to level planes with the
+    // scene on them: the strip of table the camera sees in front of the box, and without that
+    // strip (a sensor's minimum range of 0.16 m) a plane under the box's lowest points.
+    let b = box_mesh(CENTRE, HALF);
+    let (cloud, table) = single_view_cloud(&b, &SensorSetup::default(), 0.0, 40.0, 0).unwrap();
+    let n = [table[0], table[1], table[2]];
+    let up = crate::geometry::normalize(crate::geometry::add(
+        n,
+        crate::geometry::scale(
+            crate::geometry::any_perpendicular(n),
+            2f32.to_radians().tan(),
+        ),
+    ));
+    let g = Gripper::load("piper").unwrap();
+    let spec = PatchSpec::default();
+    let scorer = AnalyticScorer::new(spec, GraspConstraints::default());
+    let eye = cloud.viewpoints[0];
+    for min_range in [0.0f32, 0.16] {
+        let cfg = DetectConfig {
+            preprocess: Preprocess {
+                up: Some(up),
+                ..preprocess()
+            },
+            ..Default::default()
+        };
+        let seen = PointCloud {
+            points: (cloud.points.iter().copied())
+                .filter(|&p| crate::geometry::norm(sub(p, eye)) >= min_range)
+                .collect(),
+            ..cloud.clone()
+        };
+        let d = detect(seen, &spec, &g, &scorer, &cfg).unwrap();
+        let sv = d.single_view.as_ref().unwrap();
+        let kept = sv.support_plane.unwrap();
+        let tilt = dot([kept[0], kept[1], kept[2]], n).acos().to_degrees();
+        assert!(tilt < 3.0, "min range {min_range}: table tilted {tilt}°");
+        // The kept plane under the box: the box's centroid dropped onto the true table.
+        let above = |p: &P3| dot(n, *p) + table[3];
+        let c = crate::geometry::mean(cloud.points.iter().filter(|p| above(p) > 0.01).copied());
+        let foot = sub(c, crate::geometry::scale(n, above(&c)));
+        // Never below the true table (a finger would reach into it), at most one and a half
+        // removal bands above (a level slice of the box's bottom passes for the table).
+        let height = -(dot([kept[0], kept[1], kept[2]], foot) + kept[3]);
+        assert!(
+            (-0.002..0.0075).contains(&height),
+            "min range {min_range}: table {height} m above the true one"
+        );
+        assert!(sv.support_credible);
+        assert_above_the_table(&d.grasps, &g);
+    }
+}
+
+#[test]
 fn the_coarse_plane_search_chooses_what_scoring_every_plane_chooses() {
     use super::symmetry::{select_plane, select_plane_exhaustive, Scene};
     use super::visibility::RangeImage;

@@ -47,6 +47,10 @@ pub struct DetectOptions {
     /// calibrated workspace): used instead of finding it, its points and those beyond it removed,
     /// and kept as an obstacle on single views.
     pub support_plane: Option<[f32; 4]>,
+    /// The direction against gravity in the cloud's frame (x, y, z, any length), when known (a
+    /// camera IMU, a calibrated mount): the table is searched among horizontal planes only, and put
+    /// under the scene when no table top is seen (a camera at table height).
+    pub up: Option<[f32; 3]>,
     /// One view (hidden side hypothesised) or several.
     pub views: Views,
     /// With a single view: complete the hidden side (off: observed pairs only).
@@ -71,6 +75,7 @@ impl Default for DetectOptions {
             crop: None,
             remove_plane_mm: None,
             support_plane: None,
+            up: None,
             views: Views::Auto,
             completion: true,
         }
@@ -119,6 +124,14 @@ impl DetectOptions {
                 )));
             }
         }
+        if let Some(u) = self.up {
+            if !(u.iter().all(|v| v.is_finite()) && norm(u) > 1e-6) {
+                return Err(CoreError::Config(format!(
+                    "up needs a finite, non-zero direction x, y, z (against gravity, in the \
+                     cloud's frame), got {u:?}"
+                )));
+            }
+        }
         let crop = match self.crop {
             Some(v) if v.iter().any(|x| !x.is_finite()) => {
                 return Err(CoreError::Config(format!(
@@ -140,6 +153,7 @@ impl DetectOptions {
                 crop,
                 remove_plane: self.remove_plane_mm.map(|d| d / 1000.0),
                 support_plane: self.support_plane,
+                up: self.up,
                 ..Default::default()
             },
             samples: self.samples,

@@ -12,7 +12,7 @@ use super::views::{self, Mode, SingleView, SingleViewSummary, Views};
 use crate::cloud::index::CloudIndex;
 use crate::cloud::preprocess::{
     crop_box, estimate_normals, estimate_normals_at, remove_given_plane, remove_plane_ransac,
-    remove_statistical_outliers, voxel_downsample,
+    remove_statistical_outliers, remove_support_under, voxel_downsample,
 };
 use crate::cloud::PointCloud;
 use crate::geometry::{add, mean, norm, normalize, scale, sub, P3};
@@ -43,6 +43,10 @@ pub struct Preprocess {
     /// RANSAC, its points (within `remove_plane`, else [`GIVEN_PLANE_BAND`]) and those beyond it
     /// removed.
     pub support_plane: Option<[f32; 4]>,
+    /// The direction against gravity in the cloud's frame (an IMU, a calibrated mount), when
+    /// known: the table is then searched among horizontal planes only, and put under the scene
+    /// when the camera sees no table top ([`remove_support_under`]).
+    pub up: Option<P3>,
 }
 
 /// Band (m) removed around a given table plane when no `remove_plane` distance is set: 5 mm,
@@ -70,14 +74,24 @@ impl Preprocess {
     /// plane when there is one (one with a zero normal, which `DetectOptions` refuses, removes
     /// nothing), else RANSAC's when `remove_plane` is set.
     pub fn remove_table(&self, c: PointCloud, seed: u64) -> (PointCloud, Option<[f32; 4]>) {
-        match (self.support_plane, self.remove_plane) {
-            (Some(p), band) => match remove_given_plane(&c, p, band.unwrap_or(GIVEN_PLANE_BAND)) {
+        let Some(band) = self.table_band() else {
+            return (c, None);
+        };
+        match (self.support_plane, self.up) {
+            (Some(p), _) => match remove_given_plane(&c, p, band) {
                 Some((c, p)) => (c, Some(p)),
                 None => (c, None),
             },
-            (None, Some(d)) => remove_plane_ransac(&c, d, 500, seed),
-            (None, None) => (c, None),
+            (None, Some(up)) => remove_support_under(&c, band, 500, seed, up),
+            (None, None) => remove_plane_ransac(&c, band, 500, seed),
         }
+    }
+
+    /// The band (m) removed around the table, when one is removed: `remove_plane`, else
+    /// [`GIVEN_PLANE_BAND`] when the table or the up direction is given.
+    pub fn table_band(&self) -> Option<f32> {
+        self.remove_plane
+            .or((self.support_plane.is_some() || self.up.is_some()).then_some(GIVEN_PLANE_BAND))
     }
 
     /// Crop, down-sample and remove outliers (the single-view path removes the table itself,
@@ -106,6 +120,7 @@ impl Default for Preprocess {
             crop: None,
             remove_plane: None,
             support_plane: None,
+            up: None,
         }
     }
 }

@@ -15,7 +15,7 @@
 //! The rest of the pipeline then runs on the completed cloud, as on a two-sided one; pairs stay
 //! within one object, and each grasp says which of its contacts were observed.
 use super::pipeline::Preprocess;
-use crate::cloud::preprocess::{estimate_normals, signed_distance};
+use crate::cloud::preprocess::{estimate_normals, signed_distance, subset};
 use crate::cloud::segmentation::{euclidean_clusters, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS};
 use crate::cloud::PointCloud;
 use crate::completion::symmetry::{MIN_HIDDEN, MIN_HIDDEN_MOSTLY_SEEN};
@@ -145,12 +145,21 @@ pub fn prepare(
         CoreError::Input("0 grasps: no point of the view lies in front of its viewpoint".into())
     })?;
     let (c, support) = pre.remove_table(c, seed);
+    let band = pre.table_band().unwrap_or(0.0);
     let credible = support.is_some_and(|s| {
-        pre.support_plane.is_some()
-            || pre
-                .remove_plane
-                .is_some_and(|band| behind_share(&c.points, s, band) <= MAX_BEHIND_SUPPORT)
+        pre.support_plane.is_some() || behind_share(&c.points, s, band) <= MAX_BEHIND_SUPPORT
     });
+    // The support is an obstacle no gripper part may cross, so what lies beyond it (the floor or
+    // a wall behind a table's edge) cannot be grasped: no contact is spent there.
+    let c = match support {
+        Some(s) => {
+            let keep: Vec<usize> = (0..c.points.len())
+                .filter(|&i| signed_distance(s, c.points[i]) >= -band)
+                .collect();
+            subset(&c, &keep)
+        }
+        None => c,
+    };
     let clusters = euclidean_clusters(&c.points, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS);
     if clusters.is_empty() {
         return Err(CoreError::Input(format!(

@@ -16,7 +16,7 @@ use crate::detect::obstacles::Obstacles;
 use crate::detect::pipeline::{detect, DetectConfig, Grasp};
 use crate::detect::pose::gripper_boxes;
 use crate::detect::views::{prepare, Mode, Views};
-use crate::geometry::{dot, P3};
+use crate::geometry::{add, any_perpendicular, dot, normalize, scale, P3};
 use crate::mechanics::MeshIndex;
 use crate::patch::PatchSpec;
 use crate::scorer::PairScorer;
@@ -31,6 +31,9 @@ pub enum SingleMethod<'a> {
     /// The same, told the true table plane (`--support-plane`, a calibrated workspace) instead of
     /// finding it.
     ScorerTableGiven(&'a dyn PairScorer),
+    /// The same, told only which way is up (`--up`, a camera IMU or a calibrated mount),
+    /// [`UP_ERROR_DEG`] off the truth, and finding the table itself.
+    ScorerUpGiven(&'a dyn PairScorer),
     /// The antipodal sampler on the observed surface only.
     AntipodalObserved,
     /// The antipodal sampler on the completed cloud `detect` builds.
@@ -42,6 +45,7 @@ impl SingleMethod<'_> {
         match self {
             SingleMethod::Scorer(s) => s.name().to_string(),
             SingleMethod::ScorerTableGiven(s) => format!("{} (table given)", s.name()),
+            SingleMethod::ScorerUpGiven(s) => format!("{} (up given)", s.name()),
             SingleMethod::AntipodalObserved => "antipodal (observed only)".into(),
             SingleMethod::AntipodalCompleted => "antipodal (completed)".into(),
         }
@@ -75,6 +79,17 @@ pub struct SingleViewRow {
     pub seconds: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+}
+
+/// How far (°) the up direction given to [`SingleMethod::ScorerUpGiven`] is off the table's
+/// normal: an IMU's gravity or a mount's calibration is off by a degree or two.
+pub const UP_ERROR_DEG: f32 = 2.0;
+
+/// The table's normal (`plane`, normal up) tilted by [`UP_ERROR_DEG`].
+fn tilted_up(plane: [f32; 4]) -> P3 {
+    let n = normalize([plane[0], plane[1], plane[2]]);
+    let (s, c) = UP_ERROR_DEG.to_radians().sin_cos();
+    normalize(add(scale(n, c), scale(any_perpendicular(n), s)))
 }
 
 /// Whether a corner of the gripper's boxes lies below the plane `[a, b, c, d]` (normal up).
@@ -111,7 +126,9 @@ pub fn single_view_grasps(
         ..cfg.clone()
     };
     match method {
-        SingleMethod::Scorer(s) | SingleMethod::ScorerTableGiven(s) => {
+        SingleMethod::Scorer(s)
+        | SingleMethod::ScorerTableGiven(s)
+        | SingleMethod::ScorerUpGiven(s) => {
             Ok(detect(cloud.clone(), spec, gripper, *s, &cfg)?.grasps)
         }
         SingleMethod::AntipodalObserved | SingleMethod::AntipodalCompleted => {
@@ -197,8 +214,10 @@ pub fn evaluate_single_view(
         error: None,
     };
     let mut cfg = cfg.clone();
-    if matches!(method, SingleMethod::ScorerTableGiven(_)) {
-        cfg.preprocess.support_plane = Some(plane);
+    match method {
+        SingleMethod::ScorerTableGiven(_) => cfg.preprocess.support_plane = Some(plane),
+        SingleMethod::ScorerUpGiven(_) => cfg.preprocess.up = Some(tilted_up(plane)),
+        _ => {}
     }
     let cfg = &cfg;
     let judged =

@@ -1,5 +1,5 @@
 //! `POST /detect` query parameters: `detect`'s flags under their library names
-//! (`?gripper=franka&samples=150&crop=x0,y0,z0,x1,y1,z1&support_plane=a,b,c,d`), checked by the
+//! (`?gripper=franka&samples=150&crop=x0,y0,z0,x1,y1,z1&support_plane=a,b,c,d&up=x,y,z`), checked by the
 //! library.
 use super::body::Format;
 use super::error::ApiError;
@@ -31,6 +31,8 @@ pub struct Params {
     pub remove_plane_mm: Option<f32>,
     /// `a,b,c,d` of the table plane `a x + b y + c z + d = 0` in metres.
     pub support_plane: Option<String>,
+    /// `x,y,z`: the direction against gravity in the cloud's frame.
+    pub up: Option<String>,
     /// `m`, `mm` or `auto` (the default, as `detect`), for the file formats.
     pub units: Option<String>,
     pub mesh_samples: Option<usize>,
@@ -79,6 +81,7 @@ impl Params {
         let d = DetectOptions::default();
         let crop = numbers::<6>("crop", self.crop.as_deref())?;
         let support_plane = numbers::<4>("support_plane", self.support_plane.as_deref())?;
+        let up = numbers::<3>("up", self.up.as_deref())?;
         let detect = DetectOptions {
             samples: self.samples.unwrap_or(d.samples),
             sampling: match &self.sampling {
@@ -106,6 +109,7 @@ impl Params {
             crop,
             remove_plane_mm: self.remove_plane_mm,
             support_plane,
+            up,
             views: d.views,
             completion: d.completion,
         };
@@ -186,6 +190,20 @@ mod tests {
                     ..Default::default()
                 },
                 "non-zero normal",
+            ),
+            (
+                Params {
+                    up: Some("0,0".into()),
+                    ..Default::default()
+                },
+                "up needs 3 numbers",
+            ),
+            (
+                Params {
+                    up: Some("0,0,0".into()),
+                    ..Default::default()
+                },
+                "non-zero direction",
             ),
             (
                 Params {
