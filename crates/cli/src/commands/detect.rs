@@ -140,9 +140,9 @@ pub struct Args {
     /// The direction against gravity in the cloud's frame (x,y,z, after --extrinsic), when known
     /// from a camera IMU or a calibrated mount: the table (as --remove-plane-mm, default band 5
     /// mm) is then found among planes within 10° of level with at most 1 % of the view below
-    /// them, and when none holds 5 % of the points (a camera at table height sees no table top) it
-    /// is put under the scene's lowest points. The table must be the lowest surface in view (crop
-    /// a floor seen past its edge). Ignored with --support-plane.
+    /// them (or a quarter, for a plane holding half the points), and when none holds 5 % of the
+    /// points (a camera at table height sees no table top) it is put under the scene's lowest
+    /// points. Crop away a level floor seen past the table's edge. Ignored with --support-plane.
     #[arg(long, value_delimiter = ',', num_args = 1, allow_hyphen_values = true)]
     pub up: Option<Vec<f32>>,
     /// One view (hidden sides hypothesised by mirror symmetry, marked in the output) or several.

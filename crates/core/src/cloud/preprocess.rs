@@ -367,8 +367,8 @@ pub fn remove_plane_ransac(
 /// Largest angle (°) between a table's normal and the given up direction: an IMU or a calibrated
 /// camera mount knows gravity within a degree or two, and a table is level within a few more.
 pub const UP_TOLERANCE_DEG: f32 = 10.0;
-/// Smallest share of the points a horizontal plane must hold to be taken for the table; with
-/// fewer (a camera at table height sees no table top) the support is put under the scene instead.
+/// Smallest share of the points a level plane must hold to be taken for the table; with fewer (a
+/// camera at table height sees no table top) the support is put under the scene instead.
 pub const MIN_TABLE_SHARE: f32 = 0.05;
 /// Share of the points that may lie below the support (by more than the inlier distance): it
 /// carries the scene, so beneath it the camera sees only noise. A level slice through an object
@@ -376,16 +376,24 @@ pub const MIN_TABLE_SHARE: f32 = 0.05;
 /// sees, but has the object's lowest part below it; the fallback support goes under all but this
 /// share (a lone noisy point does not set the table's height).
 pub const BELOW_SUPPORT_SHARE: f32 = 0.01;
+/// A level plane holding at least this share of the points is the table even with up to
+/// [`MAX_BELOW_LARGE_TABLE`] of the view below it (a floor seen past its edge): no slice through
+/// an object holds half the view.
+pub const MIN_LARGE_TABLE_SHARE: f32 = 0.5;
+/// See [`MIN_LARGE_TABLE_SHARE`]: a table carries the scene, so most of the view is on it.
+pub const MAX_BELOW_LARGE_TABLE: f32 = 0.25;
 
 /// The table under a scene whose up direction (against gravity, any length) is known: the plane
 /// with the most inliers among RANSAC's hypotheses whose normal lies within
 /// [`UP_TOLERANCE_DEG`] of `up` (PCL's perpendicular-plane model) and with at most
-/// [`BELOW_SUPPORT_SHARE`] of the points below them, when it holds at least
-/// [`MIN_TABLE_SHARE`] of the points; else the plane perpendicular to `up` with that share below
-/// it, on which the objects rest. (A floor seen past the table's edge then takes the table's
-/// place: crop it away.) Returns the cloud without the
-/// table's points (within `distance`; under the lowest points, those beyond it too) and the plane,
-/// its normal along `up`; `None` for a zero or non-finite `up` or a cloud without finite points.
+/// [`BELOW_SUPPORT_SHARE`] of the points below them, when it holds at least [`MIN_TABLE_SHARE`]
+/// of the points; else such a plane with up to [`MAX_BELOW_LARGE_TABLE`] below it (a bin or
+/// floor past the table's edge) that holds [`MIN_LARGE_TABLE_SHARE`]; else the plane
+/// perpendicular to `up` with [`BELOW_SUPPORT_SHARE`] of the points below it, on which the objects
+/// rest. (A level floor past the table's edge that holds 5 % of the view is taken for the table:
+/// crop it away.) Returns the cloud without the table's points (within `distance`; under the
+/// lowest points, those beyond it too) and the plane, its normal along `up`; `None` for a zero or
+/// non-finite `up` or a cloud without finite points.
 pub fn remove_support_under(
     cloud: &PointCloud,
     distance: f32,
@@ -406,10 +414,17 @@ pub fn remove_support_under(
         }
     };
     let finite = cloud.points.iter().filter(|p| is_finite3(p)).count();
-    let (rest, found) = ransac_plane(cloud, distance, iterations, seed, Some(up));
-    if let Some(plane) = found {
-        if (finite - rest.points.len()) as f32 >= MIN_TABLE_SHARE * finite as f32 {
-            return (rest, Some(along_up(plane)));
+    // A level table with nothing under it, else one holding most of the view (a bin or floor
+    // may show past its edge).
+    for (below, share) in [
+        (BELOW_SUPPORT_SHARE, MIN_TABLE_SHARE),
+        (MAX_BELOW_LARGE_TABLE, MIN_LARGE_TABLE_SHARE),
+    ] {
+        let (rest, found) = ransac_plane(cloud, distance, iterations, seed, Some((up, below)));
+        if let Some(plane) = found {
+            if (finite - rest.points.len()) as f32 >= share * finite as f32 {
+                return (rest, Some(along_up(plane)));
+            }
         }
     }
     let mut heights: Vec<f32> = cloud
@@ -419,7 +434,7 @@ pub fn remove_support_under(
         .map(|&p| dot(up, p))
         .collect();
     if heights.is_empty() {
-        return (rest, None);
+        return (subset(cloud, &[]), None);
     }
     let k = ((heights.len() as f32 * BELOW_SUPPORT_SHARE) as usize).min(heights.len() - 1);
     let (_, &mut low, _) = heights.select_nth_unstable_by(k, f32::total_cmp);
@@ -433,14 +448,14 @@ pub fn remove_support_under(
 }
 
 /// [`remove_plane_ransac`]; with `up`, hypotheses whose normal is more than [`UP_TOLERANCE_DEG`]
-/// from it, or with more than [`BELOW_SUPPORT_SHARE`] of the probed points below them, are passed
+/// from it, or with more than the given share of the probed points below them, are passed
 /// over (they still take their random draws).
 fn ransac_plane(
     cloud: &PointCloud,
     distance: f32,
     iterations: usize,
     seed: u64,
-    up: Option<P3>,
+    up: Option<(P3, f32)>,
 ) -> (PointCloud, Option<[f32; 4]>) {
     let min_cos = UP_TOLERANCE_DEG.to_radians().cos();
     let pts = &cloud.points;
@@ -474,7 +489,7 @@ fn ransac_plane(
         }
         let u = scale(nrm, 1.0 / len);
         let plane = [u[0], u[1], u[2], -dot(u, pts[a])];
-        if let Some(up) = up {
+        if let Some((up, max_below)) = up {
             // Level, with the scene standing on it.
             let cos = dot(u, up);
             let plane = if cos < 0.0 { plane.map(|v| -v) } else { plane };
@@ -482,7 +497,7 @@ fn ransac_plane(
                 .iter()
                 .filter(|&&i| signed_distance(plane, pts[i]) < -distance)
                 .count();
-            if cos.abs() < min_cos || below as f32 > BELOW_SUPPORT_SHARE * probe.len() as f32 {
+            if cos.abs() < min_cos || below as f32 > max_below * probe.len() as f32 {
                 continue;
             }
         }
@@ -617,6 +632,23 @@ mod tests {
         assert!(remove_support_under(&c, 0.0005, 200, 1, [0.0; 3])
             .1
             .is_none());
+        // A table filling most of the view, with a bin's wall seen past its edge down to 30 cm
+        // below (16 % of the view below the table, no level plane in it): still the table.
+        let mut pts = grid_plane(40, 0.001, 0.0);
+        pts.extend((0..300).map(|i| {
+            [
+                0.05,
+                (i % 15) as f32 * 0.001,
+                -0.01 - (i / 15) as f32 * 0.01,
+            ]
+        }));
+        let c = PointCloud {
+            viewpoints: vec![[0.0, 0.0, 0.5]],
+            ..cloud(pts)
+        };
+        let (rest, table) = remove_support_under(&c, 0.0005, 200, 1, [0.0, 0.0, 1.0]);
+        assert!(table.unwrap()[3].abs() < 1e-4, "{table:?}");
+        assert_eq!(rest.points.len(), 300);
     }
 
     fn grid_plane(n: usize, spacing: f32, z: f32) -> Vec<P3> {

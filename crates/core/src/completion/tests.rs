@@ -205,10 +205,7 @@ fn told_which_way_is_up_a_view_from_table_height_finds_the_table_or_puts_it_unde
         let sv = d.single_view.as_ref().unwrap();
         let kept = sv.support_plane.unwrap();
         let tilt = dot([kept[0], kept[1], kept[2]], n).acos().to_degrees();
-        assert!(
-            tilt <= crate::cloud::preprocess::UP_TOLERANCE_DEG + 2.0,
-            "min range {min_range}: table tilted {tilt}°"
-        );
+        assert!(tilt < 3.0, "min range {min_range}: table tilted {tilt}°");
         // The kept plane under the box: the box's centroid dropped onto the true table.
         let above = |p: &P3| dot(n, *p) + table[3];
         let c = crate::geometry::mean(cloud.points.iter().filter(|p| above(p) > 0.01).copied());

@@ -48,8 +48,8 @@ pub struct DetectOptions {
     /// and kept as an obstacle on single views.
     pub support_plane: Option<[f32; 4]>,
     /// The direction against gravity in the cloud's frame (x, y, z, any length), when known (a
-    /// camera IMU, a calibrated mount): the table is searched among horizontal planes only, and put
-    /// under the scene when no table top is seen (a camera at table height).
+    /// camera IMU, a calibrated mount): the table is searched among level planes with the scene
+    /// on them only, and put under the scene when no table top is seen (a camera at table height).
     pub up: Option<[f32; 3]>,
     /// One view (hidden side hypothesised) or several.
     pub views: Views,

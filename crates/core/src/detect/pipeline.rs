@@ -44,8 +44,8 @@ pub struct Preprocess {
     /// removed.
     pub support_plane: Option<[f32; 4]>,
     /// The direction against gravity in the cloud's frame (an IMU, a calibrated mount), when
-    /// known: the table is then searched among horizontal planes only, and put under the scene
-    /// when the camera sees no table top ([`remove_support_under`]).
+    /// known: the table is then searched among level planes with the scene on them only, and put
+    /// under the scene when the camera sees no table top ([`remove_support_under`]).
     pub up: Option<P3>,
 }
 
@@ -70,9 +70,10 @@ impl Preprocess {
         self.remove_table(c, seed).0
     }
 
-    /// The cloud without its table and the table plane (normal toward the viewpoint): the given
-    /// plane when there is one (one with a zero normal, which `DetectOptions` refuses, removes
-    /// nothing), else RANSAC's when `remove_plane` is set.
+    /// The cloud without its table and the table plane (normal toward the viewpoint, along `up`
+    /// when that is known): the given plane when there is one (one with a zero normal, which
+    /// `DetectOptions` refuses, removes nothing), else the level one under a known `up`, else
+    /// RANSAC's when `remove_plane` is set.
     pub fn remove_table(&self, c: PointCloud, seed: u64) -> (PointCloud, Option<[f32; 4]>) {
         let Some(band) = self.table_band() else {
             return (c, None);
