@@ -406,14 +406,13 @@ pub fn remove_support_under(
         return (cloud.clone(), None);
     }
     let up = scale(up, 1.0 / n);
-    let along_up = |p: [f32; 4]| {
-        if dot([p[0], p[1], p[2]], up) < 0.0 {
-            p.map(|v| -v)
-        } else {
-            p
-        }
-    };
-    let finite = cloud.points.iter().filter(|p| is_finite3(p)).count();
+    let mut heights: Vec<f32> = cloud
+        .points
+        .iter()
+        .filter(|p| is_finite3(p))
+        .map(|&p| dot(up, p))
+        .collect();
+    let finite = heights.len();
     // A level table with nothing under it, else one holding most of the view (a bin or floor
     // may show past its edge).
     for (below, share) in [
@@ -423,28 +422,37 @@ pub fn remove_support_under(
         let (rest, found) = ransac_plane(cloud, distance, iterations, seed, Some((up, below)));
         if let Some(plane) = found {
             if (finite - rest.points.len()) as f32 >= share * finite as f32 {
-                return (rest, Some(along_up(plane)));
+                return (rest, Some(facing(plane, up)));
             }
         }
     }
-    let mut heights: Vec<f32> = cloud
-        .points
-        .iter()
-        .filter(|p| is_finite3(p))
-        .map(|&p| dot(up, p))
-        .collect();
     if heights.is_empty() {
         return (subset(cloud, &[]), None);
     }
     let k = ((heights.len() as f32 * BELOW_SUPPORT_SHARE) as usize).min(heights.len() - 1);
     let (_, &mut low, _) = heights.select_nth_unstable_by(k, f32::total_cmp);
     let plane = [up[0], up[1], up[2], -low];
+    (above(cloud, plane, distance), Some(plane))
+}
+
+/// `plane` (unit normal) turned so that its normal has a positive component along `dir`.
+fn facing(plane: [f32; 4], dir: P3) -> [f32; 4] {
+    if dot([plane[0], plane[1], plane[2]], dir) < 0.0 {
+        plane.map(|v| -v)
+    } else {
+        plane
+    }
+}
+
+/// The finite points of `cloud` more than `distance` from `plane` (unit normal) on its normal's
+/// side: what is left when a table and everything beyond it are removed.
+fn above(cloud: &PointCloud, plane: [f32; 4], distance: f32) -> PointCloud {
     let keep: Vec<usize> = (0..cloud.points.len())
         .filter(|&i| {
             is_finite3(&cloud.points[i]) && signed_distance(plane, cloud.points[i]) > distance
         })
         .collect();
-    (subset(cloud, &keep), Some(plane))
+    subset(cloud, &keep)
 }
 
 /// [`remove_plane_ransac`]; with `up`, hypotheses whose normal is more than [`UP_TOLERANCE_DEG`]
@@ -491,13 +499,12 @@ fn ransac_plane(
         let plane = [u[0], u[1], u[2], -dot(u, pts[a])];
         if let Some((up, max_below)) = up {
             // Level, with the scene standing on it.
-            let cos = dot(u, up);
-            let plane = if cos < 0.0 { plane.map(|v| -v) } else { plane };
+            let plane = facing(plane, up);
             let below = probe
                 .iter()
                 .filter(|&&i| signed_distance(plane, pts[i]) < -distance)
                 .count();
-            if cos.abs() < min_cos || below as f32 > max_below * probe.len() as f32 {
+            if dot(u, up).abs() < min_cos || below as f32 > max_below * probe.len() as f32 {
                 continue;
             }
         }
@@ -586,12 +593,7 @@ pub fn remove_given_plane(
         return None;
     }
     let plane = facing_the_viewer(plane.map(|v| v / n), &cloud.viewpoints, &cloud.points);
-    let keep: Vec<usize> = (0..cloud.points.len())
-        .filter(|&i| {
-            is_finite3(&cloud.points[i]) && signed_distance(plane, cloud.points[i]) > distance
-        })
-        .collect();
-    Some((subset(cloud, &keep), plane))
+    Some((above(cloud, plane, distance), plane))
 }
 
 #[cfg(test)]

@@ -176,13 +176,7 @@ fn told_which_way_is_up_a_view_from_table_height_finds_the_table_or_puts_it_unde
     let b = box_mesh(CENTRE, HALF);
     let (cloud, table) = single_view_cloud(&b, &SensorSetup::default(), 0.0, 40.0, 0).unwrap();
     let n = [table[0], table[1], table[2]];
-    let up = crate::geometry::normalize(crate::geometry::add(
-        n,
-        crate::geometry::scale(
-            crate::geometry::any_perpendicular(n),
-            2f32.to_radians().tan(),
-        ),
-    ));
+    let up = crate::object_eval::single_view::tilted_up(table);
     let g = Gripper::load("piper").unwrap();
     let spec = PatchSpec::default();
     let scorer = AnalyticScorer::new(spec, GraspConstraints::default());

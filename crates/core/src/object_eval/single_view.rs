@@ -86,7 +86,7 @@ pub struct SingleViewRow {
 pub const UP_ERROR_DEG: f32 = 2.0;
 
 /// The table's normal (`plane`, normal up) tilted by [`UP_ERROR_DEG`].
-fn tilted_up(plane: [f32; 4]) -> P3 {
+pub(crate) fn tilted_up(plane: [f32; 4]) -> P3 {
     let n = normalize([plane[0], plane[1], plane[2]]);
     let (s, c) = UP_ERROR_DEG.to_radians().sin_cos();
     normalize(add(scale(n, c), scale(any_perpendicular(n), s)))
