@@ -324,3 +324,42 @@ fn a_bar_lying_under_a_camera_above_is_completed_only_on_a_credible_table() {
         "{strict:?}"
     );
 }
+
+#[test]
+fn a_handle_lying_on_the_table_gets_grasps_that_nms_keeps_apart_after_the_second_round() {
+    // A 160 × 26 × 26 mm handle lying on the table, seen from 30°: contacts low on its sides
+    // cannot be reached without a finger under the table, so many NMS survivors have no pose, and
+    // the candidates they suppressed get a second round.
+    let g = Gripper::load("piper").unwrap();
+    let spec = PatchSpec::default();
+    let scorer = AnalyticScorer::new(spec, GraspConstraints::default());
+    let handle = box_mesh([0.0, 0.0, 0.013], [0.08, 0.013, 0.013]);
+    let (cloud, _) = single_view_cloud(&handle, &SensorSetup::default(), 30.0, 60.0, 2).unwrap();
+    let cfg = DetectConfig {
+        preprocess: preprocess(),
+        ..Default::default()
+    };
+    let d = detect(cloud, &spec, &g, &scorer, &cfg).unwrap();
+    assert!(
+        d.stats.poses_tried > d.stats.after_nms,
+        "no second round: {:?}",
+        d.stats
+    );
+    assert!(!d.grasps.is_empty());
+    assert_above_the_table(&d.grasps, &g);
+    assert!(d.grasps.windows(2).all(|w| w[0].score >= w[1].score));
+    // NMS holds among the returned grasps: no two overlap at both contacts (Extent patches:
+    // radius side/√π).
+    let r = spec.side / std::f32::consts::PI.sqrt();
+    let near = |a: P3, b: P3| crate::geometry::norm(sub(a, b)) < cfg.beta * 2.0 * r;
+    for (k, a) in d.grasps.iter().enumerate() {
+        for b in &d.grasps[k + 1..] {
+            let [a1, a2] = a.contacts;
+            let [b1, b2] = b.contacts;
+            assert!(
+                !((near(a1, b1) && near(a2, b2)) || (near(a1, b2) && near(a2, b1))),
+                "{a:?} and {b:?} overlap"
+            );
+        }
+    }
+}

@@ -3,6 +3,7 @@ use super::extract::ExtractMode;
 use crate::cloud::index::CloudIndex;
 use crate::geometry::{norm, sub, P3};
 use crate::patch::PatchSpec;
+use rayon::prelude::*;
 
 /// A scored ordered pair of contact indices.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,38 +22,129 @@ pub struct Candidate {
 /// meaning `‖ci − cp‖ < β (ri + rp)`. Candidates sharing only one contact survive. Returns the kept
 /// candidates, best first (ties broken by input order).
 pub fn suppress(cands: &[Candidate], centres: &[P3], radii: &[f32], beta: f32) -> Vec<Candidate> {
-    let mut order: Vec<usize> = (0..cands.len()).collect();
-    order.sort_by(|&a, &b| cands[b].rank.total_cmp(&cands[a].rank).then(a.cmp(&b)));
-    let overlap =
-        |a: usize, b: usize| norm(sub(centres[a], centres[b])) < beta * (radii[a] + radii[b]);
-    // A suppressor has a contact at or overlapping the candidate's first one, so only the kept
-    // candidates at those patches need a look: the patches' overlaps once, and the kept
-    // candidates listed by their contacts.
-    let n = centres.len();
-    let near: Vec<Vec<usize>> = (0..n)
-        .map(|a| (0..n).filter(|&b| b == a || overlap(a, b)).collect())
-        .collect();
-    let mut at_contact: Vec<Vec<usize>> = vec![Vec::new(); n];
-    let mut kept: Vec<Candidate> = Vec::new();
-    for &k in &order {
-        let c = cands[k];
-        let suppressed = near[c.i].iter().any(|&q| {
-            at_contact[q].iter().any(|&m| {
-                let m = kept[m];
-                let same = (c.i == m.i && c.j == m.j) || (c.i == m.j && c.j == m.i);
-                same || (overlap(c.i, m.i) && overlap(c.j, m.j))
-                    || (overlap(c.i, m.j) && overlap(c.j, m.i))
-            })
-        });
-        if !suppressed {
-            at_contact[c.i].push(kept.len());
-            if c.j != c.i {
-                at_contact[c.j].push(kept.len());
-            }
-            kept.push(c);
+    let mut kept = Suppressor::new(centres, radii, beta);
+    for &k in &best_first(cands) {
+        if !kept.suppresses(&cands[k]) {
+            kept.keep(cands[k]);
         }
     }
-    kept
+    kept.kept
+}
+
+/// NMS among grasps that can be executed: candidates go best first to `pose`; one that overlaps
+/// (as in [`suppress`]) an accepted candidate — one of `accepted` or one `pose` accepted — is
+/// skipped, one whose `pose` is `None` suppresses nothing. Stops at `limit` accepted or
+/// `max_tries` offered. Returns the offered candidates, in order, and the accepted poses.
+///
+/// [`suppress`] then posing its survivors (the thesis) lets a candidate that cannot be executed
+/// (every approach collides) suppress its executable neighbours: on a single view of a thin
+/// tool most NMS survivors collide with the table or the observed surface, and their neighbours
+/// were never tried. The poses are searched `batch` at a time in parallel; a candidate that an
+/// earlier one of its batch turned out to suppress is dropped, so the result is that of a
+/// one-by-one search.
+pub fn suppress_among_posed<T: Send>(
+    cands: &[Candidate],
+    (centres, radii, beta): (&[P3], &[f32], f32),
+    accepted: &[Candidate],
+    (limit, max_tries, batch): (usize, usize, usize),
+    pose: impl Fn(&Candidate) -> Option<T> + Sync,
+) -> (Vec<Candidate>, Vec<T>) {
+    let order = best_first(cands);
+    let before = accepted;
+    let mut accepted = Suppressor::new(centres, radii, beta);
+    for &c in before {
+        accepted.keep(c);
+    }
+    let mut tried = Vec::new();
+    let mut poses = Vec::new();
+    let mut next = order.iter().map(|&k| cands[k]).peekable();
+    while poses.len() < limit && tried.len() < max_tries && next.peek().is_some() {
+        let room = (max_tries - tried.len()).min(batch);
+        let mut offered = Vec::with_capacity(room);
+        for c in next.by_ref() {
+            if !accepted.suppresses(&c) {
+                offered.push(c);
+                if offered.len() == room {
+                    break;
+                }
+            }
+        }
+        let found: Vec<Option<T>> = offered.par_iter().map(&pose).collect();
+        for (c, p) in offered.into_iter().zip(found) {
+            if poses.len() >= limit || accepted.suppresses(&c) {
+                continue;
+            }
+            tried.push(c);
+            if let Some(p) = p {
+                accepted.keep(c);
+                poses.push(p);
+            }
+        }
+    }
+    (tried, poses)
+}
+
+/// Candidate indices by `rank`, best first, ties in input order.
+fn best_first(cands: &[Candidate]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..cands.len()).collect();
+    order.sort_by(|&a, &b| cands[b].rank.total_cmp(&cands[a].rank).then(a.cmp(&b)));
+    order
+}
+
+/// The kept candidates, listed by their contacts: a suppressor has a contact at or overlapping
+/// the candidate's first one, so only the kept candidates at those patches need a look.
+struct Suppressor<'a> {
+    centres: &'a [P3],
+    radii: &'a [f32],
+    beta: f32,
+    /// Per patch: the patches at or overlapping it (built on first use).
+    near: Vec<Option<Vec<usize>>>,
+    at_contact: Vec<Vec<usize>>,
+    kept: Vec<Candidate>,
+}
+
+impl<'a> Suppressor<'a> {
+    fn new(centres: &'a [P3], radii: &'a [f32], beta: f32) -> Self {
+        let n = centres.len();
+        Self {
+            centres,
+            radii,
+            beta,
+            near: vec![None; n],
+            at_contact: vec![Vec::new(); n],
+            kept: Vec::new(),
+        }
+    }
+
+    fn overlap(&self, a: usize, b: usize) -> bool {
+        norm(sub(self.centres[a], self.centres[b])) < self.beta * (self.radii[a] + self.radii[b])
+    }
+
+    fn suppresses(&mut self, c: &Candidate) -> bool {
+        if self.near[c.i].is_none() {
+            let near = (0..self.centres.len())
+                .filter(|&b| b == c.i || self.overlap(c.i, b))
+                .collect();
+            self.near[c.i] = Some(near);
+        }
+        let near = self.near[c.i].as_ref().expect("built above");
+        near.iter().any(|&q| {
+            self.at_contact[q].iter().any(|&m| {
+                let m = self.kept[m];
+                let same = (c.i == m.i && c.j == m.j) || (c.i == m.j && c.j == m.i);
+                same || (self.overlap(c.i, m.i) && self.overlap(c.j, m.j))
+                    || (self.overlap(c.i, m.j) && self.overlap(c.j, m.i))
+            })
+        })
+    }
+
+    fn keep(&mut self, c: Candidate) {
+        self.at_contact[c.i].push(self.kept.len());
+        if c.j != c.i {
+            self.at_contact[c.j].push(self.kept.len());
+        }
+        self.kept.push(c);
+    }
 }
 
 /// The NMS radius of each patch cut at `points[idx[k]]` (METHOD §5: "the patch radius"). The
@@ -216,5 +308,66 @@ mod tests {
         }
         assert!(kept.len() > 20);
         assert_eq!(kept, plain);
+    }
+
+    #[test]
+    fn among_posed_a_candidate_without_a_pose_suppresses_nothing() {
+        let (c, r) = scene();
+        // (0,2) is best but has no pose; (1,3) overlaps it at both ends and is taken instead.
+        let cands = [cand(0, 2, 0.9), cand(1, 3, 0.8), cand(0, 4, 0.7)];
+        let pose = |k: &Candidate| (k.i != 0 || k.j != 2).then_some((k.i, k.j));
+        let (tried, posed) = suppress_among_posed(&cands, (&c, &r, 0.5), &[], (10, 100, 8), pose);
+        assert_eq!(tried, cands.to_vec());
+        assert_eq!(posed, vec![(1, 3), (0, 4)]);
+        // The thesis' order drops (1,3) before any pose is looked for.
+        assert_eq!(
+            suppress(&cands, &c, &r, 0.5),
+            vec![cand(0, 2, 0.9), cand(0, 4, 0.7)]
+        );
+        // A candidate accepted before (an earlier round's grasp) suppresses as a posed one does.
+        let (tried, posed) = suppress_among_posed(
+            &cands[1..],
+            (&c, &r, 0.5),
+            &[cand(0, 2, 0.95)],
+            (10, 100, 8),
+            |k: &Candidate| Some((k.i, k.j)),
+        );
+        assert_eq!((tried, posed), (vec![cand(0, 4, 0.7)], vec![(0, 4)]));
+    }
+
+    #[test]
+    fn among_posed_equals_the_thesis_nms_when_everything_has_a_pose_and_batches_change_nothing() {
+        let centres: Vec<P3> = (0..40).map(|k| [k as f32 * 0.0023, 0.0, 0.0]).collect();
+        let radii = vec![0.0113; 40];
+        let mut cands = Vec::new();
+        for i in 0..40 {
+            for j in 0..40 {
+                if i != j {
+                    cands.push(cand(i, j, ((i * 7919 + j * 104_729) % 997) as f32 / 997.0));
+                }
+            }
+        }
+        let nms = suppress(&cands, &centres, &radii, 0.5);
+        let all = |k: &Candidate| Some(*k);
+        let (tried, posed) = suppress_among_posed(
+            &cands,
+            (&centres, &radii, 0.5),
+            &[],
+            (usize::MAX, usize::MAX, 8),
+            all,
+        );
+        assert!(nms.len() > 10);
+        assert_eq!((&tried, &posed), (&nms, &nms));
+        // Every third candidate without a pose, the limit and the try budget: one at a time and
+        // eight at a time agree.
+        let some = |k: &Candidate| (!(k.i + 2 * k.j).is_multiple_of(3)).then_some(*k);
+        for (limit, tries) in [(10, usize::MAX), (usize::MAX, 25), (7, 9)] {
+            let geometry = (&centres[..], &radii[..], 0.5);
+            let one = suppress_among_posed(&cands, geometry, &[], (limit, tries, 1), some);
+            let eight = suppress_among_posed(&cands, geometry, &[], (limit, tries, 8), some);
+            assert_eq!(one, eight);
+            assert!(one.1.len() <= limit && one.0.len() <= tries);
+            assert!(one.1.iter().all(|k| !(k.i + 2 * k.j).is_multiple_of(3)));
+        }
     }
 }

@@ -15,7 +15,9 @@
 //!   not look (behind the observed surface, or on no measured ray), reported per grasp.
 use super::gripper::Gripper;
 use super::occlusion::face_samples;
-use super::pose::{gripper_boxes, GraspPose, MAX_POINTS_IN_GRIPPER};
+use super::pose::{
+    gripper_boxes, GraspPose, CLEARANCE, MAX_POINTS_IN_GRIPPER, TIP_BEYOND_CONTACTS,
+};
 use crate::cloud::index::CloudIndex;
 use crate::completion::{RangeImage, Space};
 use crate::geometry::{add, dot, norm, scale, sub, P3};
@@ -28,6 +30,30 @@ pub const SWEEP_BACK: f32 = 1.0;
 pub const MAX_HIDDEN_PALM_SAMPLES: usize = 3;
 /// Samples per box edge of the risk estimate (4³ per box).
 const RISK_GRID: usize = 4;
+
+/// The height above the support plane below which a contact cannot be grasped (m): every pose
+/// whose closing line passes through a contact lower than this puts a gripper box corner under
+/// the plane, which [`Obstacles::accept`] refuses.
+///
+/// Why: with `a, b, c` the components of the plane's unit normal on the grasp's approach,
+/// binormal and closing axes (`|a| + |b| + |c| ≥ 1`), the finger boxes' corners reach, from
+/// any point of the closing line between the pads, down by at least `min(tip, depth − tip)·|a|`
+/// along the approach (the fingertips past the contact line, or the finger's back end),
+/// `width/2·|b|` across the finger, and `(clearance + thickness)·|c|` along the closing axis
+/// (the lower finger's outer face): at least the smallest of the four. For the piper: 10 mm.
+/// `detect` drops the pairs with such a contact before scoring them (a thin tool lying on the
+/// table offers much of its surface there).
+pub fn lowest_reachable_contact(g: &Gripper) -> f32 {
+    let tip = TIP_BEYOND_CONTACTS;
+    tip.min(g.finger_depth_m - tip)
+        .min(g.finger_width_m / 2.0)
+        .min(CLEARANCE + g.finger_thickness_m)
+}
+
+/// Height of `p` above the plane `[a, b, c, d]` (unit normal toward the camera side).
+pub fn height_above(plane: [f32; 4], p: P3) -> f32 {
+    dot([plane[0], plane[1], plane[2]], p) + plane[3]
+}
 
 fn axes(p: &GraspPose) -> [P3; 3] {
     let r = p.rotation;
@@ -80,11 +106,10 @@ impl Obstacles<'_> {
         let back = SWEEP_BACK * g.finger_depth_m;
         let boxes = swept_boxes(p, g, back);
         if let Some(s) = self.support {
-            let n = [s[0], s[1], s[2]];
             let below = boxes
                 .iter()
                 .flat_map(corners)
-                .any(|l| dot(n, to_world(p, l)) + s[3] < 0.0);
+                .any(|l| height_above(s, to_world(p, l)) < 0.0);
             if below {
                 return false;
             }
@@ -253,5 +278,60 @@ mod tests {
         assert!(o.accept(&pose(0.03), &g));
         o.image = &covered;
         assert!(!o.accept(&pose(0.03), &g));
+    }
+
+    #[test]
+    fn no_pose_through_a_contact_below_the_reachable_height_clears_the_table() {
+        use crate::geometry::{cross, normalize};
+        use rand::{Rng, SeedableRng};
+        let none: Vec<P3> = vec![[1.0, 1.0, 1.0]];
+        let idx = CloudIndex::new(&none);
+        let image = seen(&[]);
+        let table = [0.0, 0.0, 1.0, 0.0];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let unit = |rng: &mut rand_chacha::ChaCha8Rng| {
+            normalize([0; 3].map(|_| rng.gen_range(-1.0f32..1.0)))
+        };
+        for name in ["piper", "franka", "robotiq-2f85"] {
+            let g = Gripper::load(name).unwrap();
+            let floor = lowest_reachable_contact(&g);
+            assert!(
+                floor > 0.0 && floor <= TIP_BEYOND_CONTACTS,
+                "{name}: {floor}"
+            );
+            let obs = Obstacles {
+                points: &none,
+                index: &idx,
+                hypothesised: &[false],
+                support: Some(table),
+                image: &image,
+                tol: 0.003,
+            };
+            let mut accepted_above = 0;
+            for _ in 0..20_000 {
+                // A random frame, opening and contact between the jaws, the contact at a random
+                // height up to twice the floor.
+                let x = unit(&mut rng);
+                let y = normalize(cross(x, unit(&mut rng)));
+                let z = cross(x, y);
+                let width = rng.gen_range(g.min_opening_m..g.max_opening_m);
+                let along = rng.gen_range(-width / 2.0..width / 2.0);
+                let h = rng.gen_range(0.0..2.0 * floor);
+                // The centre between the jaws, the contact `along` from it on the closing line.
+                let position = [-y[0] * along, -y[1] * along, h - y[2] * along];
+                let p = GraspPose {
+                    position,
+                    rotation: [0, 1, 2].map(|r| [x[r], y[r], z[r]]),
+                    quaternion: [0.0, 0.0, 0.0, 1.0],
+                    width,
+                    approach: x,
+                };
+                let ok = obs.accept(&p, &g);
+                assert!(!ok || h >= floor, "{name}: accepted at {h} < {floor}");
+                accepted_above += ok as usize;
+            }
+            // The bound is not vacuous: poses above it do clear the table.
+            assert!(accepted_above > 100, "{name}: {accepted_above}");
+        }
     }
 }

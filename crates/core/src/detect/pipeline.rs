@@ -1,8 +1,8 @@
 //! `detect`: cloud in, ranked collision-checked grasps out, with per-stage timings.
 use super::extract::{ExtractMode, PatchExtractor};
 use super::gripper::Gripper;
-use super::nms::{patch_radii, suppress, Candidate};
-use super::obstacles::{unobserved_fraction, Obstacles};
+use super::nms::{patch_radii, suppress, suppress_among_posed, Candidate};
+use super::obstacles::{height_above, lowest_reachable_contact, unobserved_fraction, Obstacles};
 use super::occlusion::{cloud_spacing, Occlusion};
 use super::pairing::{closing_line_partners, Pairing};
 use super::pose::{grasp_pose_with, GraspPose};
@@ -21,12 +21,16 @@ use crate::scorer::PairScorer;
 use crate::{CoreError, Result};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
 use std::time::Instant;
 
 /// Candidates whose poses are searched in parallel at a time: a few per core, so little is
 /// wasted past the last grasp needed.
 const POSE_BATCH: usize = 8;
+/// Candidates a single view's second pose round tries at most: ~0.25 s at the ~1.3 ms a try
+/// took on 2 cores (the PCL stereo mug). Set from the dev report: every grasp its 84 views got in
+/// the second round came within 162 tries.
+const MAX_SECOND_POSE_TRIES: usize = 200;
 
 #[derive(Clone, Debug)]
 pub struct Preprocess {
@@ -423,8 +427,17 @@ pub fn detect(
             .collect(),
         None => vec![(0, false); centres.len()],
     };
+    // On a support plane, pairs with a patch centre lower than the gripper can reach are dropped
+    // before scoring: no pose could take them.
+    let floor = single
+        .as_ref()
+        .and_then(|sv| sv.summary.support_plane)
+        .map(|s| (s, lowest_reachable_contact(gripper)));
+    let reachable = |p: &P3| floor.is_none_or(|(s, h)| height_above(s, *p) >= h);
     if single.is_some() {
-        pairs.retain(|&(i, j)| origin[i].0 == origin[j].0);
+        pairs.retain(|&(i, j)| {
+            origin[i].0 == origin[j].0 && reachable(&centres[i]) && reachable(&centres[j])
+        });
     }
     let radii = patch_radii(cfg.extract, spec, &index, &c.points, &idx, cfg.radius_k);
     // Each patch's plane normal (a PCA of its grid) once: ranking and the grasps use it per pair.
@@ -475,7 +488,7 @@ pub fn detect(
         })
         .collect();
     stats.pairs_graspable = graspable.len();
-    let kept = suppress(&graspable, &centres, &radii, cfg.beta);
+    let mut kept = suppress(&graspable, &centres, &radii, cfg.beta);
     stats.after_nms = kept.len();
     clock.lap("nms");
 
@@ -537,18 +550,45 @@ pub fn detect(
     // Candidates are tried best first until `top_k` have a pose: a batch at a time in parallel,
     // taken in order, so the grasps (and `poses_tried`) are those of a one-by-one search.
     let mut grasps = Vec::new();
+    let mut posed = Vec::new();
     for batch in kept.chunks(POSE_BATCH) {
         let found: Vec<Option<Grasp>> = batch.par_iter().map(pose_of).collect();
-        for g in found {
+        for (cand, g) in batch.iter().zip(found) {
             if grasps.len() >= cfg.top_k {
                 break;
             }
             stats.poses_tried += 1;
-            grasps.extend(g);
+            if let Some(g) = g {
+                posed.push(*cand);
+                grasps.push(g);
+            }
         }
         if grasps.len() >= cfg.top_k {
             break;
         }
+    }
+    if single.is_some() && grasps.len() < cfg.top_k {
+        // Single views, every NMS survivor tried and too few posed: the candidates that only
+        // survivors without a pose suppressed get their turn, NMS now among the posed ones
+        // (`suppress_among_posed`; a thin tool's survivors mostly meet the table).
+        let survivors: HashSet<(usize, usize)> = kept.iter().map(|k| (k.i, k.j)).collect();
+        let rest: Vec<Candidate> = graspable
+            .iter()
+            .filter(|k| !survivors.contains(&(k.i, k.j)))
+            .copied()
+            .collect();
+        let (tried, more) = suppress_among_posed(
+            &rest,
+            (&centres, &radii, cfg.beta),
+            &posed,
+            (cfg.top_k - grasps.len(), MAX_SECOND_POSE_TRIES, POSE_BATCH),
+            pose_of,
+        );
+        stats.poses_tried += tried.len();
+        kept.extend(tried);
+        grasps.extend(more);
+        // Best first across both rounds (a grasp's score is its ranking key).
+        grasps.sort_by(|a, b| b.score.total_cmp(&a.score));
     }
     stats.collision_free = grasps.len();
     clock.lap("poses");
