@@ -57,7 +57,7 @@ impl EmptyReason {
                 stats.pairs_scored
             ),
             EmptyReason::AllCollided => format!(
-                "all NMS survivors collided: {} of {} graspable pairs kept by NMS, each of the {} tried collides with the cloud or needs more than the gripper's maximum opening",
+                "all NMS survivors collided: {} of {} graspable pairs kept by NMS; each of the {} candidates tried (on a single view also those only pose-less survivors suppressed) collides with the cloud or the table, or needs more than the gripper's maximum opening",
                 stats.after_nms, stats.pairs_graspable, stats.poses_tried
             ),
         }
