@@ -32,7 +32,7 @@ pub fn suppress(cands: &[Candidate], centres: &[P3], radii: &[f32], beta: f32) -
 }
 
 /// NMS among grasps that can be executed: candidates go best first to `pose`; one that overlaps
-/// (as in [`suppress`]) an accepted candidate — one of `accepted` or one `pose` accepted — is
+/// (as in [`suppress`]) an accepted candidate — one of `accepted_before` or one `pose` accepted — is
 /// skipped, one whose `pose` is `None` suppresses nothing. Stops at `limit` accepted or
 /// `max_tries` offered. Returns the offered candidates, in order, and the accepted poses.
 ///
@@ -45,14 +45,13 @@ pub fn suppress(cands: &[Candidate], centres: &[P3], radii: &[f32], beta: f32) -
 pub fn suppress_among_posed<T: Send>(
     cands: &[Candidate],
     (centres, radii, beta): (&[P3], &[f32], f32),
-    accepted: &[Candidate],
+    accepted_before: &[Candidate],
     (limit, max_tries, batch): (usize, usize, usize),
     pose: impl Fn(&Candidate) -> Option<T> + Sync,
 ) -> (Vec<Candidate>, Vec<T>) {
     let order = best_first(cands);
-    let before = accepted;
     let mut accepted = Suppressor::new(centres, radii, beta);
-    for &c in before {
+    for &c in accepted_before {
         accepted.keep(c);
     }
     let mut tried = Vec::new();
@@ -186,6 +185,24 @@ mod tests {
         ];
         (c, vec![0.01; 5])
     }
+    /// `n` contacts `step` apart on a line (radius 11.3 mm each), every ordered pair with a
+    /// pseudo-random score in steps of 1/`levels`.
+    fn contacts_on_a_line(
+        n: usize,
+        step: f32,
+        levels: usize,
+    ) -> (Vec<P3>, Vec<f32>, Vec<Candidate>) {
+        let centres = (0..n).map(|k| [k as f32 * step, 0.0, 0.0]).collect();
+        let mut cands = Vec::new();
+        for i in 0..n {
+            for j in (0..n).filter(|&j| j != i) {
+                let score = ((i * 7919 + j * 104_729) % levels) as f32 / levels as f32;
+                cands.push(cand(i, j, score));
+            }
+        }
+        (centres, vec![0.0113; n], cands)
+    }
+
     fn cand(i: usize, j: usize, score: f32) -> Candidate {
         Candidate {
             i,
@@ -277,17 +294,7 @@ mod tests {
     #[test]
     fn the_contact_lists_give_the_same_survivors_as_comparing_with_every_kept_one() {
         // 60 contacts on a 10 cm line, every ordered pair with a pseudo-random score.
-        let centres: Vec<P3> = (0..60).map(|k| [k as f32 * 0.0017, 0.0, 0.0]).collect();
-        let radii = vec![0.0113; 60];
-        let mut cands = Vec::new();
-        for i in 0..60 {
-            for j in 0..60 {
-                if i != j {
-                    let score = ((i * 7919 + j * 104_729) % 1000) as f32 / 1000.0;
-                    cands.push(cand(i, j, score));
-                }
-            }
-        }
+        let (centres, radii, cands) = contacts_on_a_line(60, 0.0017, 1000);
         let kept = suppress(&cands, &centres, &radii, 0.5);
         // The plain definition: each candidate against every kept one.
         let mut order: Vec<usize> = (0..cands.len()).collect();
@@ -337,16 +344,7 @@ mod tests {
 
     #[test]
     fn among_posed_equals_the_thesis_nms_when_everything_has_a_pose_and_batches_change_nothing() {
-        let centres: Vec<P3> = (0..40).map(|k| [k as f32 * 0.0023, 0.0, 0.0]).collect();
-        let radii = vec![0.0113; 40];
-        let mut cands = Vec::new();
-        for i in 0..40 {
-            for j in 0..40 {
-                if i != j {
-                    cands.push(cand(i, j, ((i * 7919 + j * 104_729) % 997) as f32 / 997.0));
-                }
-            }
-        }
+        let (centres, radii, cands) = contacts_on_a_line(40, 0.0023, 997);
         let nms = suppress(&cands, &centres, &radii, 0.5);
         let all = |k: &Candidate| Some(*k);
         let (tried, posed) = suppress_among_posed(

@@ -19,6 +19,7 @@ use super::pose::{
     gripper_boxes, GraspPose, CLEARANCE, MAX_POINTS_IN_GRIPPER, TIP_BEYOND_CONTACTS,
 };
 use crate::cloud::index::CloudIndex;
+use crate::cloud::preprocess::signed_distance;
 use crate::completion::{RangeImage, Space};
 use crate::geometry::{add, dot, norm, scale, sub, P3};
 
@@ -48,11 +49,6 @@ pub fn lowest_reachable_contact(g: &Gripper) -> f32 {
     tip.min(g.finger_depth_m - tip)
         .min(g.finger_width_m / 2.0)
         .min(CLEARANCE + g.finger_thickness_m)
-}
-
-/// Height of `p` above the plane `[a, b, c, d]` (unit normal toward the camera side).
-pub fn height_above(plane: [f32; 4], p: P3) -> f32 {
-    dot([plane[0], plane[1], plane[2]], p) + plane[3]
 }
 
 fn axes(p: &GraspPose) -> [P3; 3] {
@@ -109,7 +105,7 @@ impl Obstacles<'_> {
             let below = boxes
                 .iter()
                 .flat_map(corners)
-                .any(|l| height_above(s, to_world(p, l)) < 0.0);
+                .any(|l| signed_distance(s, to_world(p, l)) < 0.0);
             if below {
                 return false;
             }

@@ -2,7 +2,7 @@
 use super::extract::{ExtractMode, PatchExtractor};
 use super::gripper::Gripper;
 use super::nms::{patch_radii, suppress, suppress_among_posed, Candidate};
-use super::obstacles::{height_above, lowest_reachable_contact, unobserved_fraction, Obstacles};
+use super::obstacles::{lowest_reachable_contact, unobserved_fraction, Obstacles};
 use super::occlusion::{cloud_spacing, Occlusion};
 use super::pairing::{closing_line_partners, Pairing};
 use super::pose::{grasp_pose_with, GraspPose};
@@ -12,7 +12,7 @@ use super::views::{self, Mode, SingleView, SingleViewSummary, Views};
 use crate::cloud::index::CloudIndex;
 use crate::cloud::preprocess::{
     crop_box, estimate_normals, estimate_normals_at, remove_given_plane, remove_plane_ransac,
-    remove_statistical_outliers, remove_support_under, voxel_downsample,
+    remove_statistical_outliers, remove_support_under, signed_distance, voxel_downsample,
 };
 use crate::cloud::PointCloud;
 use crate::geometry::{add, mean, norm, normalize, scale, sub, P3};
@@ -427,14 +427,15 @@ pub fn detect(
             .collect(),
         None => vec![(0, false); centres.len()],
     };
-    // On a support plane, pairs with a patch centre lower than the gripper can reach are dropped
-    // before scoring: no pose could take them.
-    let floor = single
-        .as_ref()
-        .and_then(|sv| sv.summary.support_plane)
-        .map(|s| (s, lowest_reachable_contact(gripper)));
-    let reachable = |p: &P3| floor.is_none_or(|(s, h)| height_above(s, *p) >= h);
-    if single.is_some() {
+    if let Some(sv) = &single {
+        // On a support plane, pairs with a patch centre lower than the gripper can reach are
+        // dropped before scoring too: no pose could take them.
+        let floor = lowest_reachable_contact(gripper);
+        let reachable = |p: &P3| {
+            sv.summary
+                .support_plane
+                .is_none_or(|s| signed_distance(s, *p) >= floor)
+        };
         pairs.retain(|&(i, j)| {
             origin[i].0 == origin[j].0 && reachable(&centres[i]) && reachable(&centres[j])
         });
