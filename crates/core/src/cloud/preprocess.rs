@@ -364,6 +364,89 @@ pub fn remove_plane_ransac(
     ransac_plane(cloud, distance, iterations, seed, None)
 }
 
+/// Which RANSAC hypotheses may be the table.
+#[derive(Clone, Copy)]
+enum Support {
+    /// Normal within [`UP_TOLERANCE_DEG`] of `up`, at most `max_below` of the probed points
+    /// below it.
+    Level { up: P3, max_below: f32 },
+    /// Any orientation, at most `max_behind` of the probed points on the far side from
+    /// `viewpoint`: the camera cannot see through a table.
+    Facing { viewpoint: P3, max_behind: f32 },
+}
+
+/// Largest share of the rest of the view that may lie behind a found support plane for it to be
+/// a credible table: a table carries the scene and nothing stands behind it, while a face of the
+/// object taken for the table (a view from table height, where the real table top returns
+/// nothing) often has the object behind it. Not always: the hammer's handle face seen from table
+/// height has the whole view in front of it and passes.
+pub const MAX_BEHIND_SUPPORT: f32 = 0.25;
+
+/// Share of `points` more than `band` (m) behind `plane` (normal toward the camera).
+pub fn behind_share(points: &[P3], plane: [f32; 4], band: f32) -> f32 {
+    let behind = points
+        .iter()
+        .filter(|&&p| signed_distance(plane, p) < -band)
+        .count();
+    behind as f32 / points.len().max(1) as f32
+}
+
+/// Smallest share of the dominant plane's inliers that a plane with the scene in front of it
+/// must keep to replace it ([`remove_support_seen_from`]): it is the same table, without the
+/// slice of the object; a floor seen past the table's edge shares none of them.
+pub const MIN_SHARED_INLIERS: f32 = 0.5;
+
+/// The table of a single view seen from `viewpoint` when the up direction is unknown. A camera
+/// at table height sees the table top at grazing incidence, where a depth sensor returns almost
+/// nothing but the strip in front of the object; the dominant plane ([`remove_plane_ransac`])
+/// then pivots on that strip up through the object, with the object's lower part behind it. So
+/// the table is RANSAC's plane with the most inliers among those with at most
+/// [`BELOW_SUPPORT_SHARE`] of the points behind them, when it holds [`MIN_TABLE_SHARE`] of the
+/// points, else such a plane with up to [`MAX_BELOW_LARGE_TABLE`] behind it that holds
+/// [`MIN_LARGE_TABLE_SHARE`]; either only when it keeps [`MIN_SHARED_INLIERS`] of the dominant
+/// plane's inliers (the same table: a floor past the table's edge, or the table under a face
+/// the dominant plane took, shares none). Else the dominant plane. Returns the cloud without the
+/// plane's inliers and the plane, its normal toward `viewpoint`.
+pub fn remove_support_seen_from(
+    cloud: &PointCloud,
+    distance: f32,
+    iterations: usize,
+    seed: u64,
+    viewpoint: P3,
+) -> (PointCloud, Option<[f32; 4]>) {
+    let (rest, dominant) = remove_plane_ransac(cloud, distance, iterations, seed);
+    let Some(plane) = dominant else {
+        return (rest, None);
+    };
+    let on =
+        |plane: [f32; 4], p: &P3| is_finite3(p) && signed_distance(plane, *p).abs() <= distance;
+    let dominant_inliers: Vec<P3> = cloud
+        .points
+        .iter()
+        .filter(|p| on(plane, p))
+        .copied()
+        .collect();
+    let finite = cloud.points.iter().filter(|p| is_finite3(p)).count();
+    for (max_behind, share) in [
+        (BELOW_SUPPORT_SHARE, MIN_TABLE_SHARE),
+        (MAX_BELOW_LARGE_TABLE, MIN_LARGE_TABLE_SHARE),
+    ] {
+        let limit = Support::Facing {
+            viewpoint,
+            max_behind,
+        };
+        let (r, found) = ransac_plane(cloud, distance, iterations, seed, Some(limit));
+        let Some(p) = found else { continue };
+        let shared = dominant_inliers.iter().filter(|q| on(p, q)).count();
+        if (finite - r.points.len()) as f32 >= share * finite as f32
+            && shared as f32 >= MIN_SHARED_INLIERS * dominant_inliers.len() as f32
+        {
+            return (r, found);
+        }
+    }
+    (rest, dominant)
+}
+
 /// Largest angle (°) between a table's normal and the given up direction: an IMU or a calibrated
 /// camera mount knows gravity within a degree or two, and a table is level within a few more.
 pub const UP_TOLERANCE_DEG: f32 = 10.0;
@@ -419,7 +502,11 @@ pub fn remove_support_under(
         (BELOW_SUPPORT_SHARE, MIN_TABLE_SHARE),
         (MAX_BELOW_LARGE_TABLE, MIN_LARGE_TABLE_SHARE),
     ] {
-        let (rest, found) = ransac_plane(cloud, distance, iterations, seed, Some((up, below)));
+        let limit = Support::Level {
+            up,
+            max_below: below,
+        };
+        let (rest, found) = ransac_plane(cloud, distance, iterations, seed, Some(limit));
         if let Some(plane) = found {
             if (finite - rest.points.len()) as f32 >= share * finite as f32 {
                 return (rest, Some(facing(plane, up)));
@@ -455,15 +542,14 @@ fn above(cloud: &PointCloud, plane: [f32; 4], distance: f32) -> PointCloud {
     subset(cloud, &keep)
 }
 
-/// [`remove_plane_ransac`]; with `up`, hypotheses whose normal is more than [`UP_TOLERANCE_DEG`]
-/// from it, or with more than the given share of the probed points below them, are passed
-/// over (they still take their random draws).
+/// [`remove_plane_ransac`]; with a `support` limit, hypotheses outside it are passed over (they
+/// still take their random draws).
 fn ransac_plane(
     cloud: &PointCloud,
     distance: f32,
     iterations: usize,
     seed: u64,
-    up: Option<(P3, f32)>,
+    support: Option<Support>,
 ) -> (PointCloud, Option<[f32; 4]>) {
     let min_cos = UP_TOLERANCE_DEG.to_radians().cos();
     let pts = &cloud.points;
@@ -497,16 +583,31 @@ fn ransac_plane(
         }
         let u = scale(nrm, 1.0 / len);
         let plane = [u[0], u[1], u[2], -dot(u, pts[a])];
-        if let Some((up, max_below)) = up {
-            // Level, with the scene standing on it.
-            let plane = facing(plane, up);
+        let below_share = |plane: [f32; 4]| {
             let below = probe
                 .iter()
                 .filter(|&&i| signed_distance(plane, pts[i]) < -distance)
                 .count();
-            if dot(u, up).abs() < min_cos || below as f32 > max_below * probe.len() as f32 {
-                continue;
+            below as f32 / probe.len() as f32
+        };
+        match support {
+            // Level, with the scene standing on it.
+            Some(Support::Level { up, max_below }) => {
+                if dot(u, up).abs() < min_cos || below_share(facing(plane, up)) > max_below {
+                    continue;
+                }
             }
+            // The scene in front of it.
+            Some(Support::Facing {
+                viewpoint,
+                max_behind,
+            }) => {
+                let toward = facing(plane, sub(viewpoint, pts[a]));
+                if below_share(toward) > max_behind {
+                    continue;
+                }
+            }
+            None => {}
         }
         hypotheses.push((plane, count_inliers(pts, &probe, plane, distance)));
     }
@@ -979,6 +1080,36 @@ mod tests {
         let k = crop_box(&c, [0.0; 3], [1.0; 3]);
         assert_eq!(k.points, vec![[0.0; 3], [1.0, 1.0, 1.0], [0.5, 0.5, 0.5]]);
         assert_eq!(k.normals.unwrap().len(), 3);
+    }
+
+    #[test]
+    fn seen_from_the_camera_a_floor_past_the_table_is_not_the_table() {
+        // Camera at the origin looking down +z: a 50 cm table at 0.8 m with a box on it, and a
+        // floor at 1.5 m past its edge holding 13 % of the points, behind the table and in front
+        // of nothing. The floor passes the "scene in front of it" limit, but shares none of the
+        // dominant plane's inliers: the table stays the table.
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut pts: Vec<P3> = (0..4000)
+            .map(|_| [rng.gen_range(-0.25..0.25), rng.gen_range(-0.25..0.25), 0.8])
+            .collect();
+        pts.extend((0..600).map(|_| [rng.gen_range(0.3..0.5), rng.gen_range(-0.25..0.25), 1.5]));
+        pts.extend((0..300).map(|_| {
+            let z = rng.gen_range(0.74..0.79);
+            [rng.gen_range(-0.02..0.02), rng.gen_range(-0.02..0.02), z]
+        }));
+        let mut c = cloud(pts);
+        c.viewpoints = vec![[0.0; 3]];
+        let (_, plane) = remove_support_seen_from(&c, 0.005, 200, 1, [0.0; 3]);
+        let plane = plane.expect("plane");
+        assert!(
+            plane[2] < -0.999 && (plane[3] - 0.8).abs() < 0.003,
+            "{plane:?}"
+        );
+        // Without the floor, the same.
+        c.points.retain(|p| p[2] < 1.0);
+        let (rest, plane) = remove_support_seen_from(&c, 0.005, 200, 1, [0.0; 3]);
+        assert!((plane.unwrap()[3] - 0.8).abs() < 0.003);
+        assert_eq!(rest.points.len(), 300);
     }
 
     #[test]

@@ -217,6 +217,55 @@ fn told_which_way_is_up_a_view_from_table_height_finds_the_table_or_puts_it_unde
 }
 
 #[test]
+fn a_view_from_table_height_finds_the_table_with_the_object_in_front_of_it() {
+    // At 0° elevation the table returns only a strip in front of the object: the dominant plane
+    // is then a slice through the object and that strip, tilted up to meet it, with the object's
+    // lower part behind it. The table search keeps to planes with the scene in front of them.
+    use crate::mechanics::primitives::icosphere;
+    let g = Gripper::load("piper").unwrap();
+    let spec = PatchSpec::default();
+    let scorer = AnalyticScorer::new(spec, GraspConstraints::default());
+    for mesh in [box_mesh(CENTRE, HALF), icosphere([0.0, 0.0, 0.04], 0.04, 3)] {
+        for a in [0.0, 40.0, 90.0] {
+            let (cloud, table) =
+                single_view_cloud(&mesh, &SensorSetup::default(), 0.0, a, 0).unwrap();
+            let n = [table[0], table[1], table[2]];
+            let d = detect(
+                cloud.clone(),
+                &spec,
+                &g,
+                &scorer,
+                &DetectConfig {
+                    preprocess: preprocess(),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let sv = d.single_view.as_ref().unwrap();
+            let kept = sv.support_plane.unwrap();
+            let tilt = dot([kept[0], kept[1], kept[2]], n).acos().to_degrees();
+            let above = |p: &P3| dot(n, *p) + table[3];
+            let c = crate::geometry::mean(cloud.points.iter().filter(|p| above(p) > 0.01).copied());
+            let foot = sub(c, crate::geometry::scale(n, above(&c)));
+            let height = -(dot([kept[0], kept[1], kept[2]], foot) + kept[3]);
+            println!(
+                "az {a}: tilt {tilt} height {height} credible {}",
+                sv.support_credible
+            );
+            assert!(tilt < 3.0, "azimuth {a}: table tilted {tilt}°");
+            // Never below the true table; at most three removal bands above it (the plane pivots
+            // on the near strip, and a slight tilt over the 0.4 m to the object raises it there).
+            assert!(
+                (-0.002..0.015).contains(&height),
+                "azimuth {a}: table {height} m above the true one"
+            );
+            assert!(sv.support_credible);
+            assert_above_the_table(&d.grasps, &g);
+        }
+    }
+}
+
+#[test]
 fn the_coarse_plane_search_chooses_what_scoring_every_plane_chooses() {
     use super::symmetry::{select_plane, select_plane_exhaustive, Scene};
     use super::visibility::RangeImage;

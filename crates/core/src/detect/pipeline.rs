@@ -12,7 +12,8 @@ use super::views::{self, Mode, SingleView, SingleViewSummary, Views};
 use crate::cloud::index::CloudIndex;
 use crate::cloud::preprocess::{
     crop_box, estimate_normals, estimate_normals_at, remove_given_plane, remove_plane_ransac,
-    remove_statistical_outliers, remove_support_under, signed_distance, voxel_downsample,
+    remove_statistical_outliers, remove_support_seen_from, remove_support_under, signed_distance,
+    voxel_downsample,
 };
 use crate::cloud::PointCloud;
 use crate::geometry::{add, mean, norm, normalize, scale, sub, P3};
@@ -71,14 +72,20 @@ impl Preprocess {
     /// Crop, down-sample, remove outliers and the table.
     pub fn geometry(&self, cloud: PointCloud, seed: u64) -> PointCloud {
         let c = self.geometry_keeping_plane(cloud);
-        self.remove_table(c, seed).0
+        self.remove_table(c, seed, None).0
     }
 
     /// The cloud without its table and the table plane (normal toward the viewpoint, along `up`
     /// when that is known): the given plane when there is one (one with a zero normal, which
     /// `DetectOptions` refuses, removes nothing), else the level one under a known `up`, else
-    /// RANSAC's when `remove_plane` is set.
-    pub fn remove_table(&self, c: PointCloud, seed: u64) -> (PointCloud, Option<[f32; 4]>) {
+    /// RANSAC's when `remove_plane` is set (on a single view seen from `viewpoint`, the one with
+    /// the scene in front of it, [`remove_support_seen_from`]).
+    pub fn remove_table(
+        &self,
+        c: PointCloud,
+        seed: u64,
+        viewpoint: Option<P3>,
+    ) -> (PointCloud, Option<[f32; 4]>) {
         let Some(band) = self.table_band() else {
             return (c, None);
         };
@@ -88,7 +95,10 @@ impl Preprocess {
                 None => (c, None),
             },
             (None, Some(up)) => remove_support_under(&c, band, 500, seed, up),
-            (None, None) => remove_plane_ransac(&c, band, 500, seed),
+            (None, None) => match viewpoint {
+                Some(v) => remove_support_seen_from(&c, band, 500, seed, v),
+                None => remove_plane_ransac(&c, band, 500, seed),
+            },
         }
     }
 

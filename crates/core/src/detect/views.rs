@@ -15,7 +15,9 @@
 //! The rest of the pipeline then runs on the completed cloud, as on a two-sided one; pairs stay
 //! within one object, and each grasp says which of its contacts were observed.
 use super::pipeline::Preprocess;
-use crate::cloud::preprocess::{estimate_normals, signed_distance, subset};
+use crate::cloud::preprocess::{
+    behind_share, estimate_normals, signed_distance, subset, MAX_BEHIND_SUPPORT,
+};
 use crate::cloud::segmentation::{euclidean_clusters, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS};
 use crate::cloud::PointCloud;
 use crate::completion::symmetry::{MIN_HIDDEN, MIN_HIDDEN_MOSTLY_SEEN};
@@ -78,22 +80,6 @@ pub fn visibility_tolerance(image: &RangeImage, range: f32) -> f32 {
     super::pose::CLEARANCE + 2.0 * image.pixel_angle() * range
 }
 
-/// Largest share of the rest of the view that may lie behind a found support plane for it to be
-/// a credible table: a table carries the scene and nothing stands behind it, while a face of the
-/// object taken for the table (a view from table height, where the real table top returns
-/// nothing) often has the object behind it. Not always: the hammer's handle face seen from table
-/// height has the whole view in front of it and passes.
-pub const MAX_BEHIND_SUPPORT: f32 = 0.25;
-
-/// Share of `points` more than `band` (m) behind `plane` (normal toward the camera).
-fn behind_share(points: &[P3], plane: [f32; 4], band: f32) -> f32 {
-    let behind = points
-        .iter()
-        .filter(|&&p| signed_distance(plane, p) < -band)
-        .count();
-    behind as f32 / points.len().max(1) as f32
-}
-
 /// One object of the view.
 #[derive(Clone, Debug, Serialize)]
 pub struct ClusterSummary {
@@ -144,7 +130,7 @@ pub fn prepare(
     let image = RangeImage::new(&c.points, viewpoint).ok_or_else(|| {
         CoreError::Input("0 grasps: no point of the view lies in front of its viewpoint".into())
     })?;
-    let (c, support) = pre.remove_table(c, seed);
+    let (c, support) = pre.remove_table(c, seed, Some(viewpoint));
     let band = pre.table_band().unwrap_or(0.0);
     let credible = support.is_some_and(|s| {
         pre.support_plane.is_some() || behind_share(&c.points, s, band) <= MAX_BEHIND_SUPPORT
