@@ -590,24 +590,20 @@ fn ransac_plane(
                 .count();
             below as f32 / probe.len() as f32
         };
-        match support {
+        let allowed = match support {
             // Level, with the scene standing on it.
             Some(Support::Level { up, max_below }) => {
-                if dot(u, up).abs() < min_cos || below_share(facing(plane, up)) > max_below {
-                    continue;
-                }
+                dot(u, up).abs() >= min_cos && below_share(facing(plane, up)) <= max_below
             }
             // The scene in front of it.
             Some(Support::Facing {
                 viewpoint,
                 max_behind,
-            }) => {
-                let toward = facing(plane, sub(viewpoint, pts[a]));
-                if below_share(toward) > max_behind {
-                    continue;
-                }
-            }
-            None => {}
+            }) => below_share(facing(plane, sub(viewpoint, pts[a]))) <= max_behind,
+            None => true,
+        };
+        if !allowed {
+            continue;
         }
         hypotheses.push((plane, count_inliers(pts, &probe, plane, distance)));
     }
