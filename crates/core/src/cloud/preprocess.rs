@@ -415,6 +415,7 @@ pub fn remove_support_seen_from(
     viewpoint: P3,
 ) -> (PointCloud, Option<[f32; 4]>) {
     let (rest, dominant) = remove_plane_ransac(cloud, distance, iterations, seed);
+    let dominant = dominant.map(|p| facing_the_viewer(p, &[viewpoint], &[]));
     let Some(plane) = dominant else {
         return (rest, None);
     };
@@ -427,10 +428,18 @@ pub fn remove_support_seen_from(
         .copied()
         .collect();
     let finite = cloud.points.iter().filter(|p| is_finite3(p)).count();
+    let behind = behind_share(&rest.points, plane, distance) * rest.points.len() as f32;
     for (max_behind, share) in [
         (BELOW_SUPPORT_SHARE, MIN_TABLE_SHARE),
         (MAX_BELOW_LARGE_TABLE, MIN_LARGE_TABLE_SHARE),
     ] {
+        // The usual case, a table seen from above: the dominant plane is within the limits, and
+        // the constrained search would find it again.
+        if behind <= max_behind * finite as f32
+            && dominant_inliers.len() as f32 >= share * finite as f32
+        {
+            return (rest, dominant);
+        }
         let limit = Support::Facing {
             viewpoint,
             max_behind,
@@ -441,7 +450,7 @@ pub fn remove_support_seen_from(
         if (finite - r.points.len()) as f32 >= share * finite as f32
             && shared as f32 >= MIN_SHARED_INLIERS * dominant_inliers.len() as f32
         {
-            return (r, found);
+            return (r, Some(facing_the_viewer(p, &[viewpoint], &[])));
         }
     }
     (rest, dominant)

@@ -248,10 +248,6 @@ fn a_view_from_table_height_finds_the_table_with_the_object_in_front_of_it() {
             let c = crate::geometry::mean(cloud.points.iter().filter(|p| above(p) > 0.01).copied());
             let foot = sub(c, crate::geometry::scale(n, above(&c)));
             let height = -(dot([kept[0], kept[1], kept[2]], foot) + kept[3]);
-            println!(
-                "az {a}: tilt {tilt} height {height} credible {}",
-                sv.support_credible
-            );
             assert!(tilt < 3.0, "azimuth {a}: table tilted {tilt}°");
             // Never below the true table; at most three removal bands above it (the plane pivots
             // on the near strip, and a slight tilt over the 0.4 m to the object raises it there).
