@@ -428,11 +428,10 @@ pub fn remove_support_seen_from(
         .copied()
         .collect();
     let finite = cloud.points.iter().filter(|p| is_finite3(p)).count();
-    let behind = behind_share(&rest.points, plane, distance) * rest.points.len() as f32;
-    for (max_behind, share) in [
-        (BELOW_SUPPORT_SHARE, MIN_TABLE_SHARE),
-        (MAX_BELOW_LARGE_TABLE, MIN_LARGE_TABLE_SHARE),
-    ] {
+    let behind = (rest.points.iter())
+        .filter(|&&p| signed_distance(plane, p) < -distance)
+        .count() as f32;
+    for (max_behind, share) in SUPPORT_TIERS {
         // The usual case, a table seen from above: the dominant plane is within the limits, and
         // the constrained search would find it again.
         if behind <= max_behind * finite as f32
@@ -475,6 +474,14 @@ pub const MIN_LARGE_TABLE_SHARE: f32 = 0.5;
 /// See [`MIN_LARGE_TABLE_SHARE`]: a table carries the scene, so most of the view is on it.
 pub const MAX_BELOW_LARGE_TABLE: f32 = 0.25;
 
+/// The table searches' limits, tried in order: (largest share of the points below or behind
+/// the plane, smallest share on it): a table with nothing under it, else one holding most of the
+/// view with a floor or bin past its edge.
+const SUPPORT_TIERS: [(f32, f32); 2] = [
+    (BELOW_SUPPORT_SHARE, MIN_TABLE_SHARE),
+    (MAX_BELOW_LARGE_TABLE, MIN_LARGE_TABLE_SHARE),
+];
+
 /// The table under a scene whose up direction (against gravity, any length) is known: the plane
 /// with the most inliers among RANSAC's hypotheses whose normal lies within
 /// [`UP_TOLERANCE_DEG`] of `up` (PCL's perpendicular-plane model) and with at most
@@ -507,10 +514,7 @@ pub fn remove_support_under(
     let finite = heights.len();
     // A level table with nothing under it, else one holding most of the view (a bin or floor
     // may show past its edge).
-    for (below, share) in [
-        (BELOW_SUPPORT_SHARE, MIN_TABLE_SHARE),
-        (MAX_BELOW_LARGE_TABLE, MIN_LARGE_TABLE_SHARE),
-    ] {
+    for (below, share) in SUPPORT_TIERS {
         let limit = Support::Level {
             up,
             max_below: below,
