@@ -341,12 +341,20 @@ fn print_table(d: &Detection) {
         for c in &sv.clusters {
             let what = match &c.completion {
                 None => "not completed (--no-completion)".to_string(),
-                Some(cc) if cc.completed => format!(
-                    "{} hypothesised points (mirror plane: {:.0} % of mirrored points hidden, {:.0} % contradicting the view)",
-                    cc.hypothesised_points,
-                    cc.plane.map_or(0.0, |p| 100.0 * p.hidden),
-                    cc.plane.map_or(0.0, |p| 100.0 * p.violation)
-                ),
+                Some(cc) if cc.completed => {
+                    let mirror = match cc.plane.filter(|_| cc.mirrored) {
+                        Some(p) => format!(
+                            "mirror plane: {:.0} % of mirrored points hidden, {:.0} % contradicting the view",
+                            100.0 * p.hidden,
+                            100.0 * p.violation
+                        ),
+                        None => "no mirror plane".to_string(),
+                    };
+                    format!(
+                        "{} hypothesised points ({mirror}; {} below the contour down to the table)",
+                        cc.hypothesised_points, cc.support_wall_points
+                    )
+                }
                 Some(cc) => format!("not completed: {}", cc.why_not.as_deref().unwrap_or("")),
             };
             println!(

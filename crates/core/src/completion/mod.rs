@@ -25,10 +25,14 @@ pub struct ClusterCompletion {
     pub plane: Option<PlaneScore>,
     /// Whether a hypothesised surface was added.
     pub completed: bool,
-    /// Hypothesised points added (mirror images and contour walls).
+    /// Whether the plane completed the cluster (its mirror image and edge-on faces were added).
+    pub mirrored: bool,
+    /// Hypothesised points added (mirror images, contour walls, sides below the contour).
     pub hypothesised_points: usize,
     /// Of those, on the faces seen edge-on, behind the contour and mirrored ([`walls`]).
     pub wall_points: usize,
+    /// Of those, below the contour down to a credible table ([`walls::support_walls`]).
+    pub support_wall_points: usize,
     /// Why the cluster was not completed, when it was not.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub why_not: Option<String>,
@@ -39,9 +43,10 @@ pub struct ClusterCompletion {
 }
 
 /// Mirrors the cluster `points` (outward `normals`) across the best plane the view supports
-/// ([`symmetry::select_plane`]) and adds the faces it saw edge-on ([`walls`]), stepped at
-/// the cloud's `spacing` (m); hypothesised points within 1.5 × `spacing` of an observed one are
-/// dropped.
+/// ([`symmetry::select_plane`]) and adds the faces it saw edge-on ([`walls`]), then, on a
+/// credible table, the faces below its contour down to the table ([`walls::support_walls`]),
+/// stepped at the cloud's `spacing` (m); hypothesised points within 1.5 × `spacing` of an
+/// observed one (or, for the faces below the contour, of a mirrored one) are dropped.
 pub fn complete_cluster(
     points: &[P3],
     normals: &[P3],
@@ -52,12 +57,15 @@ pub fn complete_cluster(
     let mut out = ClusterCompletion {
         plane,
         completed: false,
+        mirrored: false,
         hypothesised_points: 0,
         wall_points: 0,
+        support_wall_points: 0,
         why_not: None,
         points: Vec::new(),
         normals: Vec::new(),
     };
+    let dedupe = 1.5 * spacing;
     match plane {
         None => {
             out.why_not =
@@ -74,19 +82,32 @@ pub fn complete_cluster(
         }
         Some(p) => {
             let index = CloudIndex::new(points);
-            let dedupe = 1.5 * spacing;
             let mirrored = symmetry::mirror_images(points, normals, &p.plane);
             let walls = walls::contour_walls(points, normals, &p.plane, scene, spacing);
-            let (mut q, mut n) = keep_consistent(&index, &mirrored, scene, dedupe);
+            let (q, n) = keep_consistent(&index, &mirrored, scene, dedupe);
             let (wq, wn) = keep_consistent(&index, &walls, scene, dedupe);
+            out.mirrored = true;
             out.wall_points = wq.len();
-            q.extend(wq);
-            n.extend(wn);
-            out.completed = !q.is_empty();
-            out.hypothesised_points = q.len();
             out.points = q;
             out.normals = n;
+            out.points.extend(wq);
+            out.normals.extend(wn);
         }
+    }
+    if let Some(support) = scene.support.filter(|_| scene.credible) {
+        let known: Vec<P3> = points.iter().chain(&out.points).copied().collect();
+        let known = CloudIndex::new(&known);
+        let below =
+            walls::support_walls(points, support, &known, &out.points, scene, spacing, dedupe);
+        let (q, n) = keep_consistent(&known, &below, scene, dedupe);
+        out.support_wall_points = q.len();
+        out.points.extend(q);
+        out.normals.extend(n);
+    }
+    out.hypothesised_points = out.points.len();
+    out.completed = out.hypothesised_points > 0;
+    if out.completed {
+        out.why_not = None;
     }
     out
 }

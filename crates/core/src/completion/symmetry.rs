@@ -123,6 +123,8 @@ pub struct Scene<'a> {
     /// The supporting plane `[a, b, c, d]` (`a x + b y + c z + d = 0`, unit normal toward the
     /// camera side), when one was found.
     pub support: Option<[f32; 4]>,
+    /// The support is credible: given, or found with the scene in front of it.
+    pub credible: bool,
     /// Range tolerance of the visibility test (m).
     pub tol: f32,
     /// The smallest hidden share a plane must complete: [`MIN_HIDDEN_MOSTLY_SEEN`] when the

@@ -19,8 +19,13 @@ const HALF: P3 = [0.03, 0.02, 0.05];
 
 /// Distance from `p` to the surface of the box.
 fn to_box_surface(p: P3) -> f32 {
-    let d = sub(p, CENTRE);
-    let q: Vec<f32> = (0..3).map(|k| d[k].abs() - HALF[k]).collect();
+    distance_to_box(p, CENTRE, HALF)
+}
+
+/// Distance from `p` to the surface of the box at `centre` with `half` extents.
+fn distance_to_box(p: P3, centre: P3, half: P3) -> f32 {
+    let d = sub(p, centre);
+    let q: Vec<f32> = (0..3).map(|k| d[k].abs() - half[k]).collect();
     let outside = q.iter().map(|v| v.max(0.0).powi(2)).sum::<f32>().sqrt();
     let inside = q.iter().copied().fold(f32::MIN, f32::max).min(0.0);
     outside + inside.abs()
@@ -284,6 +289,7 @@ fn the_coarse_plane_search_chooses_what_scoring_every_plane_chooses() {
                 let scene = Scene {
                     image: &image,
                     support: if support { plane } else { None },
+                    credible: support,
                     tol: 0.005,
                     min_hidden: super::symmetry::MIN_HIDDEN_MOSTLY_SEEN,
                 };
@@ -350,6 +356,7 @@ fn a_bar_lying_under_a_camera_above_is_completed_only_on_a_credible_table() {
     let scene = |min_hidden| Scene {
         image: &image,
         support,
+        credible: min_hidden == MIN_HIDDEN_MOSTLY_SEEN,
         tol: 0.005,
         min_hidden,
     };
@@ -407,4 +414,62 @@ fn a_handle_lying_on_the_table_gets_grasps_that_nms_keeps_apart_after_the_second
             );
         }
     }
+}
+
+#[test]
+fn a_bar_lying_under_a_camera_looking_down_gets_its_sides_down_to_the_table() {
+    // A bar 120 × 30 × 24 mm lying on the table, seen from 85° above: every upright mirror plane
+    // maps its top onto itself, and its sides are seen edge-on. Under the contour, down to the
+    // table, the sides are hypothesised; the jaws close across the 30 mm.
+    let (centre, half) = ([0.0, 0.0, 0.012], [0.06, 0.015, 0.012]);
+    let bar = box_mesh(centre, half);
+    let (cloud, _) = single_view_cloud(&bar, &noise_free(), 85.0, 30.0, 1).unwrap();
+    let pre = preprocess();
+    let c = pre.geometry_keeping_plane(cloud.clone());
+    let v = c.viewpoints[0];
+    let (_, sv) = prepare(c, v, false, &pre, true, 0).unwrap();
+    assert!(sv.summary.support_credible);
+    let cc = sv.summary.clusters[0].completion.as_ref().unwrap();
+    assert!(cc.support_wall_points > 300, "{cc:?}");
+    let walls = cc.points.len() - cc.support_wall_points..cc.points.len();
+    let (pts, normals) = (&cc.points[walls.clone()], &cc.normals[walls]);
+    let on_a_side = pts
+        .iter()
+        .zip(normals)
+        .filter(|(p, n)| {
+            distance_to_box(**p, centre, half) < 0.004
+                && (0.0..=2.0 * half[2] + 0.002).contains(&p[2])
+                && n[2].abs() < 0.05
+                && dot(**n, sub(**p, centre)) > 0.0
+        })
+        .count();
+    assert!(
+        on_a_side * 10 >= pts.len() * 9,
+        "{on_a_side} of {}",
+        pts.len()
+    );
+    let g = Gripper::load("piper").unwrap();
+    let spec = PatchSpec::default();
+    let scorer = AnalyticScorer::new(spec, GraspConstraints::default());
+    let cfg = DetectConfig {
+        preprocess: preprocess(),
+        ..Default::default()
+    };
+    let d = detect(cloud, &spec, &g, &scorer, &cfg).unwrap();
+    assert!(!d.grasps.is_empty(), "{:?}", d.stats);
+    assert_above_the_table(&d.grasps, &g);
+    let across = d
+        .grasps
+        .iter()
+        .filter(|gr| {
+            let span = crate::geometry::norm(sub(gr.contacts[1], gr.contacts[0]));
+            (span - 2.0 * half[1]).abs() < 0.006 && gr.rotation[1][1].abs() > 0.9
+        })
+        .count();
+    assert!(
+        across * 2 >= d.grasps.len(),
+        "{across} of {}: {:?}",
+        d.grasps.len(),
+        d.grasps
+    );
 }

@@ -1,4 +1,5 @@
-//! The hidden faces an object shows edge-on, behind its occluding contour.
+//! The hidden faces an object shows edge-on, behind its occluding contour, and, on a table, its
+//! sides below the contour ([`support_walls`]).
 //!
 //! Mirror symmetry completes the far side, but not the faces the camera sees edge-on: a box seen
 //! square to its narrow face shows that face and the top, while the two wide faces, which a
@@ -21,6 +22,7 @@
 //! plane and the walls are short. Wall points carry the silhouette's outward direction, across
 //! the ray, as their normal.
 use super::symmetry::{MirrorPlane, Scene};
+use crate::cloud::index::CloudIndex;
 use crate::geometry::{add, cross, dot, norm, normalize, scale, sub, P3};
 use rayon::prelude::*;
 
@@ -33,6 +35,12 @@ pub const CONTOUR_JUMP_FOOTPRINTS: f32 = 10.0;
 const EDGE_ON_COS: f32 = 0.26;
 /// Longest wall (m) from one contour point: the widest gripper opening is 8–9 cm.
 const MAX_WALL: f32 = 0.15;
+/// The return beyond a contour is the table when it lies within this many visibility
+/// tolerances of the support plane (it is measured on a ray one to three pixels away).
+const SUPPORT_BEYOND_TOL: f32 = 2.0;
+/// A contour whose outward direction is within 17° of the support normal (a top edge seen from
+/// table height) has no side below it: `|outward made level|` must reach sin 17°.
+const LEVEL_OUTWARD: f32 = 0.3;
 
 /// The walls behind the edge-on contour points of `points` (one object's observed surface,
 /// outward `normals`), stepped at `spacing` (m) up to `plane`, and their mirror images: points
@@ -84,6 +92,69 @@ pub fn contour_walls(
                 }))
             });
             wall.into_iter().flatten()
+        })
+        .collect()
+}
+
+/// The faces below an object's contour, down to a credible `support` (`[a, b, c, d]`, unit
+/// normal toward the camera side). An object rests on its support, so where the sensor looked
+/// past the object's edge onto the table, the object's side continues under that edge down to
+/// the table: a box's sides, a cylinder lying on the table below its equator, a standing
+/// object's back seen from above. Mirror symmetry cannot give these when the view looks down on a
+/// lying object (its top mirrors onto itself about every upright plane). A side ends where it
+/// meets the `known` surface (observed or mirrored, within `near` m) after leaving its edge, or
+/// where it enters the `mirrored` surface's volume (in front of its back along the ray): a
+/// bottle's cap continues down to its shoulder, not through the body. It overfills an undercut
+/// (the space under a handle) where the sensor did not look; [`super::keep_consistent`] drops
+/// what it saw to be empty. Stepped at `spacing` (m) along the support normal; the normal is the
+/// silhouette's outward direction made level.
+pub fn support_walls(
+    points: &[P3],
+    support: [f32; 4],
+    known: &CloudIndex,
+    mirrored: &[P3],
+    scene: &Scene,
+    spacing: f32,
+    near: f32,
+) -> Vec<(P3, P3)> {
+    let eye = scene.image.viewpoint;
+    let up = [support[0], support[1], support[2]];
+    let height = |p: P3| dot(up, p) + support[3];
+    let back = scene.image.farthest(mirrored);
+    points
+        .par_iter()
+        .flat_map_iter(|&p| {
+            let r0 = norm(sub(p, eye));
+            let footprint = scene.image.pixel_angle() * r0;
+            let jump = (CONTOUR_JUMP_FOOTPRINTS * footprint).max(2.0 * scene.tol);
+            let mut wall = Vec::new();
+            let Some(c) = scene.image.contour(p, jump) else {
+                return wall;
+            };
+            // The sensor's return beyond the edge must be the table itself.
+            let ray = normalize(sub(p, eye));
+            let beyond = add(eye, scale(ray, c.behind));
+            let level = sub(c.outward, scale(up, dot(c.outward, up)));
+            if !c.behind.is_finite()
+                || height(beyond).abs() > SUPPORT_BEYOND_TOL * scene.tol
+                || norm(level) < LEVEL_OUTWARD
+            {
+                return wall;
+            }
+            let outward = normalize(level);
+            let steps = (height(p).min(MAX_WALL) / spacing) as usize;
+            // Down from the edge, out of its own neighbourhood, until the known surface.
+            let mut left_the_edge = false;
+            for k in 1..steps {
+                let q = sub(p, scale(up, k as f32 * spacing));
+                let meets = known.any_within(&q, near);
+                if (left_the_edge && meets) || scene.image.in_front_of(q, &back, scene.tol) {
+                    break;
+                }
+                left_the_edge |= !meets;
+                wall.push((q, outward));
+            }
+            wall
         })
         .collect()
 }
