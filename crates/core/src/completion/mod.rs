@@ -31,7 +31,8 @@ pub struct ClusterCompletion {
     pub hypothesised_points: usize,
     /// Of those, on the faces seen edge-on, behind the contour and mirrored ([`walls`]).
     pub wall_points: usize,
-    /// Of those, below the contour down to a credible table ([`walls::support_walls`]).
+    /// Of those, below the contour down to a credible table ([`walls::support_walls`]; only
+    /// when no mirror plane completed the cluster).
     pub support_wall_points: usize,
     /// Why the cluster was not completed, when it was not.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -43,10 +44,10 @@ pub struct ClusterCompletion {
 }
 
 /// Mirrors the cluster `points` (outward `normals`) across the best plane the view supports
-/// ([`symmetry::select_plane`]) and adds the faces it saw edge-on ([`walls`]), then, on a
-/// credible table, the faces below its contour down to the table ([`walls::support_walls`]),
-/// stepped at the cloud's `spacing` (m); hypothesised points within 1.5 × `spacing` of an
-/// observed one (or, for the faces below the contour, of a mirrored one) are dropped.
+/// ([`symmetry::select_plane`]) and adds the faces it saw edge-on ([`walls`]); when no plane
+/// does, on a credible table, adds its sides below its contour down to the table
+/// ([`walls::support_walls`]). Stepped at the cloud's `spacing` (m); hypothesised points within
+/// 1.5 × `spacing` of an observed one are dropped.
 pub fn complete_cluster(
     points: &[P3],
     normals: &[P3],
@@ -66,6 +67,7 @@ pub fn complete_cluster(
         normals: Vec::new(),
     };
     let dedupe = 1.5 * spacing;
+    let index = CloudIndex::new(points);
     match plane {
         None => {
             out.why_not =
@@ -81,7 +83,6 @@ pub fn complete_cluster(
             ))
         }
         Some(p) => {
-            let index = CloudIndex::new(points);
             let mirrored = symmetry::mirror_images(points, normals, &p.plane);
             let walls = walls::contour_walls(points, normals, &p.plane, scene, spacing);
             let (q, n) = keep_consistent(&index, &mirrored, scene, dedupe);
@@ -94,15 +95,13 @@ pub fn complete_cluster(
             out.normals.extend(wn);
         }
     }
-    if let Some(support) = scene.support.filter(|_| scene.credible) {
-        let known: Vec<P3> = points.iter().chain(&out.points).copied().collect();
-        let known = CloudIndex::new(&known);
-        let below =
-            walls::support_walls(points, support, &known, &out.points, scene, spacing, dedupe);
-        let (q, n) = keep_consistent(&known, &below, scene, dedupe);
+    // The sides below the contour complete what no mirror plane could.
+    if let Some(support) = scene.support.filter(|_| scene.credible && !out.mirrored) {
+        let below = walls::support_walls(points, support, &index, scene, spacing, dedupe);
+        let (q, n) = keep_consistent(&index, &below, scene, dedupe);
         out.support_wall_points = q.len();
-        out.points.extend(q);
-        out.normals.extend(n);
+        out.points = q;
+        out.normals = n;
     }
     out.hypothesised_points = out.points.len();
     out.completed = out.hypothesised_points > 0;

@@ -99,20 +99,17 @@ pub fn contour_walls(
 /// The faces below an object's contour, down to a credible `support` (`[a, b, c, d]`, unit
 /// normal toward the camera side). An object rests on its support, so where the sensor looked
 /// past the object's edge onto the table, the object's side continues under that edge down to
-/// the table: a box's sides, a cylinder lying on the table below its equator, a standing
-/// object's back seen from above. Mirror symmetry cannot give these when the view looks down on a
-/// lying object (its top mirrors onto itself about every upright plane). A side ends where it
-/// meets the `known` surface (observed or mirrored, within `near` m) after leaving its edge, or
-/// where it enters the `mirrored` surface's volume (in front of its back along the ray): a
-/// bottle's cap continues down to its shoulder, not through the body. It overfills an undercut
-/// (the space under a handle) where the sensor did not look; [`super::keep_consistent`] drops
-/// what it saw to be empty. Stepped at `spacing` (m) along the support normal; the normal is the
-/// silhouette's outward direction made level.
+/// the table: a box's sides, a cylinder lying on the table below its equator. Mirror symmetry
+/// cannot give these when the view looks down on a lying object (its top mirrors onto itself
+/// about every upright plane). A side ends where it meets the `observed` surface (within `near`
+/// m) after leaving its edge: a ledge continues down to the face below it. It overfills an
+/// undercut (the space under a handle) where the sensor did not look;
+/// [`super::keep_consistent`] drops what it saw to be empty. Stepped at `spacing` (m) along the
+/// support normal; the normal is the silhouette's outward direction made level.
 pub fn support_walls(
     points: &[P3],
     support: [f32; 4],
-    known: &CloudIndex,
-    mirrored: &[P3],
+    observed: &CloudIndex,
     scene: &Scene,
     spacing: f32,
     near: f32,
@@ -120,7 +117,6 @@ pub fn support_walls(
     let eye = scene.image.viewpoint;
     let up = [support[0], support[1], support[2]];
     let height = |p: P3| dot(up, p) + support[3];
-    let back = scene.image.farthest(mirrored);
     points
         .par_iter()
         .flat_map_iter(|&p| {
@@ -143,12 +139,12 @@ pub fn support_walls(
             }
             let outward = normalize(level);
             let steps = (height(p).min(MAX_WALL) / spacing) as usize;
-            // Down from the edge, out of its own neighbourhood, until the known surface.
+            // Down from the edge, out of its own neighbourhood, until the observed surface.
             let mut left_the_edge = false;
             for k in 1..steps {
                 let q = sub(p, scale(up, k as f32 * spacing));
-                let meets = known.any_within(&q, near);
-                if (left_the_edge && meets) || scene.image.in_front_of(q, &back, scene.tol) {
+                let meets = observed.any_within(&q, near);
+                if left_the_edge && meets {
                     break;
                 }
                 left_the_edge |= !meets;

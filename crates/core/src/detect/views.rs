@@ -10,8 +10,9 @@
 //! 3. splits the rest into objects by Euclidean clustering ([`euclidean_clusters`]);
 //! 4. estimates outward normals toward the camera, and completes each object's hidden side by the
 //!    mirror symmetry the view supports best ([`complete_cluster`]), the hypothesised points
-//!    carrying the mirrored outward normals and a flag; on a credible table also by the sides
-//!    below the object's contour, down to the table (a lying object seen from above).
+//!    carrying the mirrored outward normals and a flag; where no plane agrees with the view, on
+//!    a credible table, by the sides below the object's contour, down to the table (a lying
+//!    object seen from above).
 //!
 //! The rest of the pipeline then runs on the completed cloud, as on a two-sided one; pairs stay
 //! within one object, and each grasp says which of its contacts were observed.
@@ -115,7 +116,7 @@ pub struct SingleView {
     pub summary: SingleViewSummary,
 }
 
-pub const HYPOTHESIS: &str = "mirror symmetry: each object's observed surface mirrored across the plane (perpendicular to the table when one is found, else within 60° of the view ray) that puts the most mirrored points behind the observed surface and the fewest in observed free space, outside the object's outline or under the table; hypothesised points carry the mirrored outward normals; the faces seen edge-on are added behind the object's contour, with the contour's outward direction as normal; on a credible table, the object's sides are added below its contour down to the table (it rests there), ending where they meet or enter the rest of its surface";
+pub const HYPOTHESIS: &str = "mirror symmetry: each object's observed surface mirrored across the plane (perpendicular to the table when one is found, else within 60° of the view ray) that puts the most mirrored points behind the observed surface and the fewest in observed free space, outside the object's outline or under the table; hypothesised points carry the mirrored outward normals; the faces seen edge-on are added behind the object's contour, with the contour's outward direction as normal; when no plane agrees with the view and the table is credible, the object's sides are added below its contour down to the table (it rests there), ending where they meet its observed surface";
 
 /// Steps 1–4 of the module doc on `c` (cropped, down-sampled, outliers removed; table not yet
 /// removed). Returns the prepared cloud (observed points of every cluster, then the
