@@ -12,7 +12,6 @@
 //! down-sampling and outlier removal, and in any frame.
 use crate::cloud::index::CloudIndex;
 use crate::geometry::{cross, dot, norm, normalize, scale, sub, P3};
-use rustc_hash::FxHashMap;
 
 /// Largest side of the image (pixels): bounds memory whatever the cloud's spread.
 const MAX_SIDE: usize = 2048;
@@ -199,26 +198,6 @@ impl RangeImage {
         })
     }
 
-    /// Per pixel that `points` fall in, their farthest range: the back of a hypothesised
-    /// surface, for [`Self::in_front_of`] (sparse: one object covers a small part of the image).
-    pub fn farthest(&self, points: &[P3]) -> FxHashMap<usize, f32> {
-        let mut back = FxHashMap::default();
-        for &p in points {
-            if let Some((k, r)) = self.pixel_of(p) {
-                let b = back.entry(k).or_insert(r);
-                *b = f32::max(*b, r);
-            }
-        }
-        back
-    }
-
-    /// Whether `p` lies more than `tol` (m) in front of `back` ([`Self::farthest`]) along its
-    /// ray: between the camera and that surface.
-    pub fn in_front_of(&self, p: P3, back: &FxHashMap<usize, f32>, tol: f32) -> bool {
-        self.pixel_of(p)
-            .is_some_and(|(k, r)| back.get(&k).is_some_and(|&b| r < b - tol))
-    }
-
     /// The angle a pixel spans (rad): its footprint at range `r` is about `r ·` this.
     pub fn pixel_angle(&self) -> f32 {
         self.pixel
@@ -277,22 +256,6 @@ mod tests {
         // Outside the wall's cone of rays, and behind the camera.
         assert_eq!(img.classify([0.3, 0.0, 0.5], 0.003), Space::Unknown);
         assert_eq!(img.classify([0.0, 0.0, -0.5], 0.003), Space::Unknown);
-    }
-
-    #[test]
-    fn in_front_of_a_hypothesised_back_is_inside_it_and_elsewhere_nothing_is() {
-        let img = RangeImage::new(&wall(), [0.0; 3]).unwrap();
-        // A hypothesised back 3 cm behind the left half of the wall.
-        let back: Vec<P3> = wall()
-            .into_iter()
-            .filter(|p| p[0] < 0.0)
-            .map(|p| [p[0] * 1.06, p[1] * 1.06, 0.53])
-            .collect();
-        let far = img.farthest(&back);
-        assert!(img.in_front_of([-0.02, 0.01, 0.515], &far, 0.003));
-        assert!(!img.in_front_of([-0.02, 0.01, 0.529], &far, 0.003));
-        assert!(!img.in_front_of([-0.02, 0.01, 0.55], &far, 0.003));
-        assert!(!img.in_front_of([0.02, 0.01, 0.515], &far, 0.003));
     }
 
     #[test]

@@ -22,6 +22,7 @@
 //! plane and the walls are short. Wall points carry the silhouette's outward direction, across
 //! the ray, as their normal.
 use super::symmetry::{MirrorPlane, Scene};
+use super::visibility::Contour;
 use crate::cloud::index::CloudIndex;
 use crate::geometry::{add, cross, dot, norm, normalize, scale, sub, P3};
 use rayon::prelude::*;
@@ -42,6 +43,14 @@ const SUPPORT_BEYOND_TOL: f32 = 2.0;
 /// table height) has no side below it: `|outward made level|` must reach sin 17°.
 const LEVEL_OUTWARD: f32 = 0.3;
 
+/// The occluding contour at the observed point `p`, with the jump of
+/// [`CONTOUR_JUMP_FOOTPRINTS`] pixel footprints (at least twice the visibility tolerance).
+fn contour_at(scene: &Scene, p: P3) -> Option<Contour> {
+    let footprint = scene.image.pixel_angle() * norm(sub(p, scene.image.viewpoint));
+    let jump = (CONTOUR_JUMP_FOOTPRINTS * footprint).max(2.0 * scene.tol);
+    scene.image.contour(p, jump)
+}
+
 /// The walls behind the edge-on contour points of `points` (one object's observed surface,
 /// outward `normals`), stepped at `spacing` (m) up to `plane`, and their mirror images: points
 /// and normals, before the view check and dedupe of [`super::keep_consistent`].
@@ -59,9 +68,7 @@ pub fn contour_walls(
         .zip(normals)
         .flat_map_iter(|(&p, &n)| {
             let r0 = norm(sub(p, eye));
-            let footprint = scene.image.pixel_angle() * r0;
-            let jump = (CONTOUR_JUMP_FOOTPRINTS * footprint).max(2.0 * scene.tol);
-            let wall = scene.image.contour(p, jump).and_then(|c| {
+            let wall = contour_at(scene, p).and_then(|c| {
                 let ray = normalize(sub(p, eye));
                 let across = cross(ray, c.outward);
                 let facing = dot(ray, n);
@@ -120,11 +127,8 @@ pub fn support_walls(
     points
         .par_iter()
         .flat_map_iter(|&p| {
-            let r0 = norm(sub(p, eye));
-            let footprint = scene.image.pixel_angle() * r0;
-            let jump = (CONTOUR_JUMP_FOOTPRINTS * footprint).max(2.0 * scene.tol);
             let mut wall = Vec::new();
-            let Some(c) = scene.image.contour(p, jump) else {
+            let Some(c) = contour_at(scene, p) else {
                 return wall;
             };
             // The sensor's return beyond the edge must be the table itself.
