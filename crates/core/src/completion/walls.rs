@@ -24,6 +24,7 @@
 use super::symmetry::{MirrorPlane, Scene};
 use super::visibility::Contour;
 use crate::cloud::index::CloudIndex;
+use crate::cloud::preprocess::signed_distance;
 use crate::geometry::{add, cross, dot, norm, normalize, scale, sub, P3};
 use rayon::prelude::*;
 
@@ -123,7 +124,7 @@ pub fn support_walls(
 ) -> Vec<(P3, P3)> {
     let eye = scene.image.viewpoint;
     let up = [support[0], support[1], support[2]];
-    let height = |p: P3| dot(up, p) + support[3];
+    let height = |p: P3| signed_distance(support, p);
     points
         .par_iter()
         .flat_map_iter(|&p| {
