@@ -73,13 +73,13 @@ pub fn complete_cluster(
             out.why_not =
                 Some("no mirror plane puts any mirrored point behind the observed surface".into())
         }
-        Some(p) if !p.completes(scene.min_hidden) => {
+        Some(p) if !p.completes(scene.min_hidden()) => {
             out.why_not = Some(format!(
                 "no symmetry plane agrees with the view: the best puts {:.0} % of the mirrored points where the sensor saw free space, outside the object's outline or under the table, and {:.0} % behind the observed surface (limits {:.0} %, {:.0} %)",
                 100.0 * p.violation,
                 100.0 * p.hidden,
                 100.0 * symmetry::MAX_VIOLATION,
-                100.0 * scene.min_hidden
+                100.0 * scene.min_hidden()
             ))
         }
         Some(p) => {

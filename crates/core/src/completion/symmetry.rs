@@ -127,12 +127,19 @@ pub struct Scene<'a> {
     pub credible: bool,
     /// Range tolerance of the visibility test (m).
     pub tol: f32,
-    /// The smallest hidden share a plane must complete: [`MIN_HIDDEN_MOSTLY_SEEN`] when the
-    /// support is credible (given, or found with the scene in front of it), else [`MIN_HIDDEN`].
-    pub min_hidden: f32,
 }
 
 impl Scene<'_> {
+    /// The smallest hidden share a plane must complete: [`MIN_HIDDEN_MOSTLY_SEEN`] when the
+    /// support is credible, else [`MIN_HIDDEN`].
+    pub fn min_hidden(&self) -> f32 {
+        if self.credible {
+            MIN_HIDDEN_MOSTLY_SEEN
+        } else {
+            MIN_HIDDEN
+        }
+    }
+
     fn below_support(&self, p: P3) -> bool {
         self.support
             .is_some_and(|s| signed_distance(s, p) < -self.tol)
@@ -277,7 +284,7 @@ pub fn select_plane(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
     let planes = candidate_planes(points, scene);
     let coarse = score_planes(&planes, &spread(points, COARSE_POINTS), scene);
     let mut finalist = vec![false; planes.len()];
-    for min_hidden in [MIN_HIDDEN, scene.min_hidden] {
+    for min_hidden in [MIN_HIDDEN, scene.min_hidden()] {
         let possible = |s: &PlaneScore| s.hidden >= min_hidden - COARSE_MARGIN;
         let fewest = coarse
             .iter()
@@ -296,7 +303,7 @@ pub fn select_plane(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
         .collect();
     choose_plane(
         &score_planes(&finalists, &spread(points, SCORE_POINTS), scene),
-        scene.min_hidden,
+        scene.min_hidden(),
     )
 }
 
@@ -307,7 +314,7 @@ pub fn select_plane_exhaustive(points: &[P3], scene: &Scene) -> Option<PlaneScor
     let planes = candidate_planes(points, scene);
     choose_plane(
         &score_planes(&planes, &spread(points, SCORE_POINTS), scene),
-        scene.min_hidden,
+        scene.min_hidden(),
     )
 }
 

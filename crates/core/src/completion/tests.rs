@@ -291,12 +291,11 @@ fn the_coarse_plane_search_chooses_what_scoring_every_plane_chooses() {
                     support: if support { plane } else { None },
                     credible: support,
                     tol: 0.005,
-                    min_hidden: super::symmetry::MIN_HIDDEN_MOSTLY_SEEN,
                 };
                 let fast = select_plane(&rest.points, &scene);
                 let full = select_plane_exhaustive(&rest.points, &scene);
                 let completes = |p: &Option<super::PlaneScore>| {
-                    p.is_some_and(|p| p.completes(scene.min_hidden))
+                    p.is_some_and(|p| p.completes(scene.min_hidden()))
                 };
                 if completes(&fast) || completes(&full) {
                     assert_eq!(fast, full, "elevation {e}, azimuth {a}, table {support}");
@@ -353,14 +352,13 @@ fn a_bar_lying_under_a_camera_above_is_completed_only_on_a_credible_table() {
     let image = RangeImage::new(&c.points, c.viewpoints[0]).unwrap();
     let (rest, support) = remove_plane_ransac(&c, 0.005, 500, 0);
     assert!(support.is_some());
-    let scene = |min_hidden| Scene {
+    let scene = |credible| Scene {
         image: &image,
         support,
-        credible: min_hidden == MIN_HIDDEN_MOSTLY_SEEN,
+        credible,
         tol: 0.005,
-        min_hidden,
     };
-    let seen_from_above = select_plane(&rest.points, &scene(MIN_HIDDEN_MOSTLY_SEEN)).unwrap();
+    let seen_from_above = select_plane(&rest.points, &scene(true)).unwrap();
     assert!(
         seen_from_above.completes(MIN_HIDDEN_MOSTLY_SEEN) && !seen_from_above.completes(MIN_HIDDEN),
         "{seen_from_above:?}"
@@ -370,7 +368,7 @@ fn a_bar_lying_under_a_camera_above_is_completed_only_on_a_credible_table() {
         seen_from_above.plane.normal[1].abs() > 0.95,
         "{seen_from_above:?}"
     );
-    let strict = select_plane(&rest.points, &scene(MIN_HIDDEN));
+    let strict = select_plane(&rest.points, &scene(false));
     assert!(
         !strict.is_some_and(|p| p.completes(MIN_HIDDEN)),
         "{strict:?}"

@@ -22,7 +22,6 @@ use crate::cloud::preprocess::{
 };
 use crate::cloud::segmentation::{euclidean_clusters, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS};
 use crate::cloud::PointCloud;
-use crate::completion::symmetry::{MIN_HIDDEN, MIN_HIDDEN_MOSTLY_SEEN};
 use crate::completion::{complete_cluster, ClusterCompletion, RangeImage, Scene};
 use crate::geometry::{norm, sub, P3};
 use crate::{CoreError, Result};
@@ -99,7 +98,8 @@ pub struct SingleViewSummary {
     /// The removed support plane `[a, b, c, d]` (normal toward the camera), an obstacle.
     pub support_plane: Option<[f32; 4]>,
     /// The support was given, or found with at most [`MAX_BEHIND_SUPPORT`] of the view behind it;
-    /// only then may a completion add as little as [`MIN_HIDDEN_MOSTLY_SEEN`] hidden surface.
+    /// only then may a completion add as little as
+    /// [`MIN_HIDDEN_MOSTLY_SEEN`](crate::completion::symmetry::MIN_HIDDEN_MOSTLY_SEEN) hidden surface.
     pub support_credible: bool,
     pub visibility_tolerance_m: f32,
     pub clusters: Vec<ClusterSummary>,
@@ -192,11 +192,6 @@ pub fn prepare(
         support,
         credible,
         tol,
-        min_hidden: if credible {
-            MIN_HIDDEN_MOSTLY_SEEN
-        } else {
-            MIN_HIDDEN
-        },
     };
     let spacing = pre.voxel.unwrap_or(0.001).max(0.001);
     let observed = obs.points.len();
