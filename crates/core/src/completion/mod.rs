@@ -67,7 +67,6 @@ pub fn complete_cluster(
         normals: Vec::new(),
     };
     let dedupe = 1.5 * spacing;
-    let index = CloudIndex::new(points);
     match plane {
         None => {
             out.why_not =
@@ -83,6 +82,7 @@ pub fn complete_cluster(
             ))
         }
         Some(p) => {
+            let index = CloudIndex::new(points);
             let mirrored = symmetry::mirror_images(points, normals, &p.plane);
             let walls = walls::contour_walls(points, normals, &p.plane, scene, spacing);
             let (q, n) = keep_consistent(&index, &mirrored, scene, dedupe);
@@ -97,6 +97,7 @@ pub fn complete_cluster(
     }
     // The sides below the contour complete what no mirror plane could.
     if let Some(support) = scene.support.filter(|_| scene.credible && !out.mirrored) {
+        let index = CloudIndex::new(points);
         let below = walls::support_walls(points, support, &index, scene, spacing, dedupe);
         let (q, n) = keep_consistent(&index, &below, scene, dedupe);
         out.support_wall_points = q.len();
