@@ -90,23 +90,37 @@ pub fn place_fingers(local: &[P3], g: &Gripper, span: f32, wide: [bool; 2]) -> O
     let back = tip - g.finger_depth_m;
     let hz = g.finger_width_m / 2.0;
     let reach = CLEARANCE + g.finger_thickness_m;
-    let mut slab: Vec<f32> = local
-        .iter()
-        .filter(|p| p[0] >= back && p[0] <= tip && p[2].abs() <= hz)
-        .map(|p| p[1])
-        .collect();
-    slab.sort_unstable_by(f32::total_cmp);
     let (mut lo, mut hi) = (-span / 2.0, span / 2.0);
+    // Only the slab points outside the contacts' extent can move a jaw, and only those the walk
+    // can reach before the opening passes the maximum (beyond `lo + max + reach` a jaw would
+    // already be refused): sorting just these gives the walk below the same steps as sorting the
+    // whole slab, at a fraction of the cost (most slab points lie between the contacts).
+    let in_slab = |p: &&P3| p[0] >= back && p[0] <= tip && p[2].abs() <= hz;
+    let mut above: Vec<f32> = local
+        .iter()
+        .filter(in_slab)
+        .map(|p| p[1])
+        .filter(|&y| y > hi && y <= lo + g.max_opening_m + reach)
+        .collect();
+    above.sort_unstable_by(f32::total_cmp);
     // Upwards from the +side contact, downwards from the −side one.
-    let above = slab.partition_point(|&y| y <= hi);
-    for &y in &slab[above..] {
+    for &y in &above {
         if y - hi > reach {
             break;
         }
         hi = y;
     }
-    let below = slab.partition_point(|&y| y < lo);
-    for &y in slab[..below].iter().rev() {
+    if hi - lo > g.max_opening_m {
+        return None;
+    }
+    let mut below: Vec<f32> = local
+        .iter()
+        .filter(in_slab)
+        .map(|p| p[1])
+        .filter(|&y| y < lo && y >= hi - g.max_opening_m - reach)
+        .collect();
+    below.sort_unstable_by(|a, b| b.total_cmp(a));
+    for &y in &below {
         if lo - y > reach {
             break;
         }
