@@ -123,6 +123,8 @@ fn failed(object: &str, e: f32, a: f32, method: &str, error: &str) -> SingleView
         valid: 0,
         through_table: 0,
         with_hypothesised_contact: 0,
+        returned_by_hypothesised: [0; 3],
+        valid_by_hypothesised: [0; 3],
         failed_miss: 0,
         failed_opening: 0,
         failed_collision: 0,
@@ -215,6 +217,23 @@ fn markdown(
                 .collect();
             let _ = writeln!(s, "| {o} | {m} | {} |", summary(&r));
         }
+    }
+    let _ = writeln!(
+        s,
+        "\n## By contacts measured\n\nReturned grasps by how many of their two contacts are hypothesised (on the completed hidden side), with the share of them valid on the true mesh and clear of the table: how far each kind of grasp can be trusted.\n\n| method | both measured | one hypothesised | both hypothesised |\n|---|---:|---:|---:|"
+    );
+    for m in methods {
+        let r: Vec<&SingleViewRow> = rows.iter().filter(|r| &r.method == m).collect();
+        let cell = |k: usize| {
+            let n: usize = r.iter().map(|r| r.returned_by_hypothesised[k]).sum();
+            let ok: usize = r.iter().map(|r| r.valid_by_hypothesised[k]).sum();
+            if n == 0 {
+                "0".to_string()
+            } else {
+                format!("{n}: {:.0} % valid", 100.0 * ok as f64 / n as f64)
+            }
+        };
+        let _ = writeln!(s, "| {m} | {} | {} | {} |", cell(0), cell(1), cell(2));
     }
     let errors: Vec<&SingleViewRow> = rows.iter().filter(|r| r.error.is_some()).collect();
     if !errors.is_empty() {

@@ -67,6 +67,10 @@ pub struct SingleViewRow {
     pub through_table: usize,
     /// Returned grasps with at least one hypothesised contact.
     pub with_hypothesised_contact: usize,
+    /// Returned grasps, and of those the valid ones, by their number of hypothesised contacts
+    /// (0, 1, 2): how far each kind of grasp can be trusted.
+    pub returned_by_hypothesised: [usize; 3],
+    pub valid_by_hypothesised: [usize; 3],
     /// Why the invalid ones failed on the mesh, first reason only: the closing line misses the
     /// object, the real opening is outside the gripper's range, the gripper hits the object,
     /// the real contacts are not force-closed at μ = 0.5.
@@ -205,6 +209,8 @@ pub fn evaluate_single_view(
         valid: 0,
         through_table: 0,
         with_hypothesised_contact: 0,
+        returned_by_hypothesised: [0; 3],
+        valid_by_hypothesised: [0; 3],
         failed_miss: 0,
         failed_opening: 0,
         failed_collision: 0,
@@ -240,7 +246,8 @@ pub fn evaluate_single_view(
                     } else {
                         0
                     };
-                    Ok((ok, table, g.contacts_observed.contains(&false), why))
+                    let hypothesised = g.contacts_observed.iter().filter(|&&o| !o).count();
+                    Ok((ok, table, hypothesised, why))
                 })
                 .collect::<Result<Vec<_>>>()
         });
@@ -249,7 +256,11 @@ pub fn evaluate_single_view(
             row.returned = v.len();
             row.valid = v.iter().filter(|x| x.0).count();
             row.through_table = v.iter().filter(|x| x.1).count();
-            row.with_hypothesised_contact = v.iter().filter(|x| x.2).count();
+            row.with_hypothesised_contact = v.iter().filter(|x| x.2 > 0).count();
+            for x in &v {
+                row.returned_by_hypothesised[x.2] += 1;
+                row.valid_by_hypothesised[x.2] += x.0 as usize;
+            }
             let count = |k: u8| v.iter().filter(|x| x.3 == k).count();
             row.failed_miss = count(1);
             row.failed_opening = count(2);
