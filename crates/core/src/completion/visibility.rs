@@ -11,7 +11,7 @@
 //! from the depth image) so the same test works on organised and unorganised clouds, after crop,
 //! down-sampling and outlier removal, and in any frame.
 use crate::cloud::index::CloudIndex;
-use crate::geometry::{cross, dot, norm, normalize, scale, sub, P3};
+use crate::geometry::{add, cross, dot, norm, normalize, scale, sub, P3};
 
 /// Largest side of the image (pixels): bounds memory whatever the cloud's spread.
 const MAX_SIDE: usize = 2048;
@@ -54,6 +54,9 @@ pub struct RangeImage {
     width: usize,
     height: usize,
     range: Vec<f32>,
+    /// The convex hull of the measured pixels' centres (pixel units, counter-clockwise): the
+    /// sensor's field of view as far as it returned anything.
+    frame: Vec<(f32, f32)>,
 }
 
 impl RangeImage {
@@ -103,13 +106,118 @@ impl RangeImage {
             width,
             height,
             range: vec![f32::INFINITY; width * height],
+            frame: Vec::new(),
         };
         for &p in &finite {
             if let Some((k, r)) = img.pixel_of(p) {
                 img.range[k] = img.range[k].min(r);
             }
         }
+        img.frame = img.measured_hull();
         Some(img)
+    }
+
+    /// The convex hull of the measured pixels' centres, from each row's outermost two.
+    fn measured_hull(&self) -> Vec<(f32, f32)> {
+        self.hull_where(|_, _| true)
+    }
+
+    /// The convex hull of the centres of the measured pixels that pass `keep(pixel, range)`, from
+    /// each row's outermost two.
+    fn hull_where(&self, keep: impl Fn(usize, f32) -> bool) -> Vec<(f32, f32)> {
+        let mut ends = Vec::new();
+        for v in 0..self.height {
+            let row = &self.range[v * self.width..(v + 1) * self.width];
+            let ok = |u: usize| row[u].is_finite() && keep(v * self.width + u, row[u]);
+            let first = (0..self.width).find(|&u| ok(u));
+            let last = (0..self.width).rev().find(|&u| ok(u));
+            if let (Some(a), Some(b)) = (first, last) {
+                ends.push((a as f32 + 0.5, v as f32 + 0.5));
+                ends.push((b as f32 + 0.5, v as f32 + 0.5));
+            }
+        }
+        convex_hull(ends)
+    }
+
+    /// The share of the field of view (the area of the measured pixels' hull) that the measured
+    /// pixels on `plane` (`[a, b, c, d]`, within `band` m) span: near 1 when a table fills the
+    /// view, so that the edge of what was measured is the edge of the sensor's frame; small when
+    /// the table was seen edge-on or not at all, and the edge of what was measured is the
+    /// objects' own outline.
+    pub fn frame_share_on(&self, plane: [f32; 4], band: f32) -> f32 {
+        let on = self.hull_where(|k, r| {
+            let (u, v) = ((k % self.width) as f32 + 0.5, (k / self.width) as f32 + 0.5);
+            let (tu, tv) = (
+                self.origin.0 + u * self.pixel,
+                self.origin.1 + v * self.pixel,
+            );
+            let ray = normalize(add(
+                add(scale(self.axes[0], tu), scale(self.axes[1], tv)),
+                self.axes[2],
+            ));
+            let p = add(self.viewpoint, scale(ray, r));
+            crate::cloud::preprocess::signed_distance(plane, p).abs() <= band
+        });
+        let whole = polygon_area(&self.frame);
+        if whole <= 0.0 {
+            0.0
+        } else {
+            polygon_area(&on) / whole
+        }
+    }
+
+    /// How far (pixels) inside the field of view `p` lies: its distance to the edge of the convex
+    /// hull of the measured pixels, 0 outside it. A surface reaching that edge may continue where
+    /// the sensor did not look.
+    pub fn frame_margin(&self, p: P3) -> f32 {
+        self.frame_position(p)
+            .map_or(0.0, |(u, v)| self.margin_at(u, v))
+    }
+
+    /// The smallest [`RangeImage::frame_margin`] over `points`: the margin is the smallest of
+    /// linear functions (one per frame edge), so over a set it is smallest at a corner of the
+    /// set's convex hull, and only those are measured.
+    pub fn least_frame_margin(&self, points: &[P3]) -> f32 {
+        let mut at = Vec::with_capacity(points.len());
+        for &p in points {
+            match self.frame_position(p) {
+                Some(uv) => at.push(uv),
+                None => return 0.0,
+            }
+        }
+        convex_hull(at)
+            .into_iter()
+            .map(|(u, v)| self.margin_at(u, v))
+            .fold(f32::INFINITY, f32::min)
+    }
+
+    /// `p` in pixel units of the image, when it lies in front of the viewpoint.
+    fn frame_position(&self, p: P3) -> Option<(f32, f32)> {
+        let d = sub(p, self.viewpoint);
+        let zc = dot(d, self.axes[2]);
+        if zc <= 1e-6 || self.frame.len() < 3 {
+            return None;
+        }
+        Some((
+            (dot(d, self.axes[0]) / zc - self.origin.0) / self.pixel,
+            (dot(d, self.axes[1]) / zc - self.origin.1) / self.pixel,
+        ))
+    }
+
+    /// The margin of the pixel position `(u, v)`.
+    fn margin_at(&self, u: f32, v: f32) -> f32 {
+        // Inside a counter-clockwise convex polygon every edge has the point on its left; the
+        // distance to the boundary is the smallest distance to an edge's line.
+        let n = self.frame.len();
+        (0..n)
+            .map(|i| {
+                let (a, b) = (self.frame[i], self.frame[(i + 1) % n]);
+                let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+                let len = ex.hypot(ey).max(1e-6);
+                (ex * (v - a.1) - ey * (u - a.0)) / len
+            })
+            .fold(f32::INFINITY, f32::min)
+            .max(0.0)
     }
 
     /// The pixel `p` falls in and its range from the viewpoint.
@@ -209,6 +317,53 @@ impl RangeImage {
     }
 }
 
+/// The area of a simple polygon (shoelace), 0 for fewer than 3 vertices.
+fn polygon_area(poly: &[(f32, f32)]) -> f32 {
+    let n = poly.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let twice: f32 = (0..n)
+        .map(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            a.0 * b.1 - b.0 * a.1
+        })
+        .sum();
+    twice.abs() / 2.0
+}
+
+/// The convex hull of `points`, counter-clockwise, without collinear points (Andrew's monotone
+/// chain).
+fn convex_hull(mut points: Vec<(f32, f32)>) -> Vec<(f32, f32)> {
+    points.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    points.dedup();
+    if points.len() < 3 {
+        return points;
+    }
+    let turn = |o: (f32, f32), a: (f32, f32), b: (f32, f32)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f32, f32)> = Vec::with_capacity(2 * points.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f32, f32)>> = if pass == 0 {
+            Box::new(points.iter())
+        } else {
+            Box::new(points.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2
+                && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
 /// Median over up to 256 spread-out points of the distance to the nearest other point divided by
 /// its range: the angle between neighbouring measurements.
 fn angular_spacing(points: &[P3], viewpoint: P3) -> f32 {
@@ -256,6 +411,31 @@ mod tests {
         // Outside the wall's cone of rays, and behind the camera.
         assert_eq!(img.classify([0.3, 0.0, 0.5], 0.003), Space::Unknown);
         assert_eq!(img.classify([0.0, 0.0, -0.5], 0.003), Space::Unknown);
+    }
+
+    #[test]
+    fn the_frame_margin_is_the_distance_to_the_edge_of_the_field_of_view() {
+        // The wall fills the view; a diamond-shaped hole of no return in its middle is no edge.
+        let points: Vec<P3> = wall()
+            .into_iter()
+            .filter(|p| p[0].abs() + p[1].abs() > 0.02)
+            .collect();
+        let img = RangeImage::new(&points, [0.0; 3]).unwrap();
+        let px = img.pixel_angle() * 0.5; // metres per pixel on the wall
+        let centre = img.frame_margin([0.0, 0.0, 0.5]) * px;
+        assert!((centre - 0.05).abs() < 0.004, "{centre}");
+        let near_edge = img.frame_margin([0.048, 0.01, 0.5]) * px;
+        assert!((near_edge - 0.002).abs() < 0.003, "{near_edge}");
+        assert_eq!(img.frame_margin([0.2, 0.0, 0.5]), 0.0);
+        assert_eq!(img.frame_margin([0.0, 0.0, -0.5]), 0.0);
+        // Over a set, the least margin is that of its worst point (measured at its hull's corners).
+        let patch: Vec<P3> = points.iter().copied().filter(|p| p[0] > 0.03).collect();
+        let worst = patch
+            .iter()
+            .map(|&p| img.frame_margin(p))
+            .fold(f32::INFINITY, f32::min);
+        assert!((img.least_frame_margin(&patch) - worst).abs() < 1e-4);
+        assert_eq!(img.least_frame_margin(&[[0.0, 0.0, -0.5]]), 0.0);
     }
 
     #[test]

@@ -362,7 +362,16 @@ pub fn detect(
     stats.points_used = c.points.len();
 
     let index = CloudIndex::new(&c.points);
-    let picks = sample_centres(&c.points, cfg.samples, cfg.sampling, cfg.seed);
+    let picks = match single.as_ref().and_then(|sv| sv.in_view()) {
+        Some(keep) => {
+            let points: Vec<P3> = keep.iter().map(|&i| c.points[i]).collect();
+            sample_centres(&points, cfg.samples, cfg.sampling, cfg.seed)
+                .into_iter()
+                .map(|k| keep[k])
+                .collect()
+        }
+        None => sample_centres(&c.points, cfg.samples, cfg.sampling, cfg.seed),
+    };
     stats.samples = picks.len();
     clock.lap("sampling");
     // Outward normals are needed only at the contacts: estimated there unless the input had them.

@@ -86,8 +86,29 @@ pub fn visibility_tolerance(image: &RangeImage, range: f32) -> f32 {
 pub struct ClusterSummary {
     pub id: usize,
     pub observed_points: usize,
+    /// No observed point lies within [`FRAME_MARGIN_PX`] of the edge of the field of view and
+    /// the object stands on the table (its lowest observed point within [`RESTING_WITHIN`] of
+    /// it): the whole object is in the image, where it is to be grasped (see
+    /// [`SingleView::in_view`]). True when the frame's edge is unknown.
+    pub in_view: bool,
     pub completion: Option<ClusterCompletion>,
 }
+
+/// How close (range-image pixels, about 1.5 sensor pixels each) an object's observed points may
+/// come to the edge of the field of view and the object still count as wholly in view: a
+/// surface that reaches the edge may continue beyond it (a bin wall, a robot's arm, an object cut
+/// by the frame), and its mirror image or sides would be drawn from a part of it.
+pub const FRAME_MARGIN_PX: f32 = 3.0;
+
+/// How far above the table band an object's lowest observed point may lie for it to count as
+/// standing on the table (m): a round object's lowest visible point, seen from above, lies a
+/// fraction of its radius up.
+pub const RESTING_WITHIN: f32 = 0.02;
+
+/// Share of the measured field of view the table's pixels must span for the edge of what was
+/// measured to count as the edge of the sensor's frame: half (a table seen from above fills
+/// most of a tabletop frame; seen from its own height, almost none of it).
+pub const FRAME_FROM_TABLE: f32 = 0.5;
 
 /// What the single-view path did (written into the JSON).
 #[derive(Clone, Debug, Serialize)]
@@ -116,6 +137,24 @@ pub struct SingleView {
     pub summary: SingleViewSummary,
 }
 
+impl SingleView {
+    /// The points contacts are sampled on: those of the objects wholly in view, when there is
+    /// one (`None`: every point). Contacts are spread by surface area, so in a cluttered frame
+    /// the bin's walls and whatever else the frame cuts took most of them (GQ-CNN's Primesense
+    /// image: 9 of 200 on the flashlight, the one object in view); those surfaces stay obstacles.
+    pub fn in_view(&self) -> Option<Vec<usize>> {
+        let whole: Vec<bool> = self.summary.clusters.iter().map(|c| c.in_view).collect();
+        if whole.iter().all(|&w| w) || !whole.iter().any(|&w| w) {
+            return None;
+        }
+        Some(
+            (0..self.cluster.len())
+                .filter(|&i| whole[self.cluster[i] as usize])
+                .collect(),
+        )
+    }
+}
+
 pub const HYPOTHESIS: &str = "mirror symmetry: each object's observed surface mirrored across the plane (perpendicular to the table when one is found, else within 60° of the view ray) that puts the most mirrored points behind the observed surface and the fewest in observed free space, outside the object's outline or under the table; hypothesised points carry the mirrored outward normals; the faces seen edge-on are added behind the object's contour, with the contour's outward direction as normal; when no plane agrees with the view and the table is credible, the object's sides are added below its contour down to the table (it rests there), ending where they meet its observed surface";
 
 /// Steps 1–4 of the module doc on `c` (cropped, down-sampled, outliers removed; table not yet
@@ -137,6 +176,11 @@ pub fn prepare(
     let credible = support.is_some_and(|s| {
         pre.support_plane.is_some() || behind_share(&c.points, s, band) <= MAX_BEHIND_SUPPORT
     });
+    // Where the edge of the sensor's frame is: known when the table fills the view (its pixels
+    // span at least `FRAME_FROM_TABLE` of what was measured); else what was measured ends at
+    // the objects' own outline (a camera at table height sees no table top) and no object is
+    // taken to be cut by the frame.
+    let frame_known = support.is_some_and(|s| image.frame_share_on(s, band) >= FRAME_FROM_TABLE);
     // The support is an obstacle no gripper part may cross, so what lies beyond it (the floor or
     // a wall behind a table's edge) cannot be grasped: no contact is spent there.
     let c = match support {
@@ -217,9 +261,18 @@ pub fn prepare(
             extra_n.extend(&cc.normals);
             extra_c.extend(std::iter::repeat_n(k as u32, cc.points.len()));
         }
+        let observed = &obs.points[range.clone()];
+        let on_table = support.is_none_or(|s| {
+            observed
+                .iter()
+                .any(|&p| signed_distance(s, p) <= band + RESTING_WITHIN)
+        });
+        let in_view =
+            !frame_known || (on_table && image.least_frame_margin(observed) >= FRAME_MARGIN_PX);
         summaries.push(ClusterSummary {
             id: k,
             observed_points: members.len(),
+            in_view,
             completion,
         });
     }
@@ -276,6 +329,59 @@ mod tests {
         assert!((behind_share(&both, table, 0.005) - 0.5).abs() < 1e-6);
         assert!(behind_share(&both, table, 0.005) > MAX_BEHIND_SUPPORT);
         assert_eq!(behind_share(&[], table, 0.005), 0.0);
+    }
+
+    /// A camera 0.5 m above a 40 cm table (2 mm grid) seeing a 40 × 40 × 15 mm block in the middle and a bar
+    /// that runs off both sides of the view: contacts go to the cube only, the bar stays in the
+    /// cloud (an obstacle); with the cube alone every point may take a contact.
+    #[test]
+    fn contacts_go_to_the_objects_wholly_in_view() {
+        let grid = |n: i32, f: &dyn Fn(f32, f32) -> Option<P3>| -> Vec<P3> {
+            (-n..=n)
+                .flat_map(|i| (-n..=n).map(move |j| (i as f32 * 0.002, j as f32 * 0.002)))
+                .filter_map(|(u, v)| f(u, v))
+                .collect()
+        };
+        let cube = |u: f32, v: f32| (u.abs() <= 0.02 && v.abs() <= 0.02).then_some([u, v, 0.015]);
+        let bar = |u: f32, v: f32| ((v - 0.12).abs() <= 0.015).then_some([u, v, 0.02]);
+        let table =
+            |u: f32, v: f32| (cube(u, v).is_none() && bar(u, v).is_none()).then_some([u, v, 0.0]);
+        let scene = |with_bar: bool| {
+            let mut points = grid(100, &table);
+            points.extend(grid(100, &cube));
+            if with_bar {
+                points.extend(grid(100, &bar));
+            } else {
+                points.extend(grid(100, &bar).into_iter().map(|p| [p[0], p[1], 0.0]));
+            }
+            PointCloud {
+                points,
+                normals: None,
+                viewpoints: vec![[0.0, 0.0, 0.5]],
+            }
+        };
+        let pre = Preprocess {
+            remove_plane: Some(0.005),
+            ..Preprocess::default()
+        };
+        let (c, sv) = prepare(scene(true), [0.0, 0.0, 0.5], false, &pre, true, 0).unwrap();
+        let whole: Vec<bool> = sv.summary.clusters.iter().map(|k| k.in_view).collect();
+        assert_eq!(whole.len(), 2, "{whole:?}");
+        assert_eq!(whole.iter().filter(|&&w| w).count(), 1, "{whole:?}");
+        let keep = sv
+            .in_view()
+            .expect("the cube is wholly in view, the bar is not");
+        assert!(!keep.is_empty() && keep.len() < c.points.len());
+        for &i in &keep {
+            let p = c.points[i];
+            assert!(
+                p[0].abs() <= 0.03 && p[1].abs() <= 0.03,
+                "{p:?} is not on the cube"
+            );
+        }
+        let (_, alone) = prepare(scene(false), [0.0, 0.0, 0.5], false, &pre, true, 0).unwrap();
+        assert_eq!(alone.summary.clusters.len(), 1);
+        assert!(alone.summary.clusters[0].in_view && alone.in_view().is_none());
     }
 
     #[test]
