@@ -57,6 +57,8 @@ pub struct RangeImage {
     /// The convex hull of the measured pixels' centres (pixel units, counter-clockwise): the
     /// sensor's field of view as far as it returned anything.
     frame: Vec<(f32, f32)>,
+    /// The same for the pixels on the table, once [`RangeImage::set_table`] has named it.
+    table: Vec<(f32, f32)>,
 }
 
 impl RangeImage {
@@ -107,6 +109,7 @@ impl RangeImage {
             height,
             range: vec![f32::INFINITY; width * height],
             frame: Vec::new(),
+            table: Vec::new(),
         };
         for &p in &finite {
             if let Some((k, r)) = img.pixel_of(p) {
@@ -139,12 +142,10 @@ impl RangeImage {
         convex_hull(ends)
     }
 
-    /// The share of the field of view (the area of the measured pixels' hull) that the measured
-    /// pixels on `plane` (`[a, b, c, d]`, within `band` m) span: near 1 when a table fills the
-    /// view, so that the edge of what was measured is the edge of the sensor's frame; small when
-    /// the table was seen edge-on or not at all, and the edge of what was measured is the
-    /// objects' own outline.
-    pub fn frame_share_on(&self, plane: [f32; 4], band: f32) -> f32 {
+    /// Names the table (`plane` `[a, b, c, d]`, its pixels within `band` m of it) and returns
+    /// the share of the field of view (the area of the measured pixels' hull) that its pixels
+    /// span: near 1 when a table fills the view, small when it was seen edge-on or not at all.
+    pub fn set_table(&mut self, plane: [f32; 4], band: f32) -> f32 {
         let on = self.hull_where(|k, r| {
             let (u, v) = ((k % self.width) as f32 + 0.5, (k / self.width) as f32 + 0.5);
             let (tu, tv) = (
@@ -159,11 +160,33 @@ impl RangeImage {
             crate::cloud::preprocess::signed_distance(plane, p).abs() <= band
         });
         let whole = polygon_area(&self.frame);
-        if whole <= 0.0 {
+        let share = if whole <= 0.0 {
             0.0
         } else {
             polygon_area(&on) / whole
+        };
+        self.table = on;
+        share
+    }
+
+    /// Whether `points` reach the edge of the sensor's frame: some corner of their convex hull
+    /// (in the image) lies within `margin` pixels of the edge of what was measured, at a place
+    /// where the table's pixels reach that edge too (within twice `margin` of the edge of their
+    /// own hull). Where the edge of what was measured is an object's own outline (nothing was
+    /// measured beyond it, as above the objects seen from table height), no object is cut.
+    /// `false` before [`RangeImage::set_table`].
+    pub fn cut_by_frame(&self, points: &[P3], margin: f32) -> bool {
+        if self.frame.len() < 3 || self.table.len() < 3 {
+            return false;
         }
+        let at: Vec<(f32, f32)> = points
+            .iter()
+            .filter_map(|&p| self.frame_position(p))
+            .collect();
+        convex_hull(at).into_iter().any(|(u, v)| {
+            margin_in(&self.frame, u, v) < margin
+                && margin_in(&self.table, u, v).abs() < 2.0 * margin
+        })
     }
 
     /// How far (pixels) inside the field of view `p` lies: its distance to the edge of the convex
@@ -172,23 +195,6 @@ impl RangeImage {
     pub fn frame_margin(&self, p: P3) -> f32 {
         self.frame_position(p)
             .map_or(0.0, |(u, v)| self.margin_at(u, v))
-    }
-
-    /// The smallest [`RangeImage::frame_margin`] over `points`: the margin is the smallest of
-    /// linear functions (one per frame edge), so over a set it is smallest at a corner of the
-    /// set's convex hull, and only those are measured.
-    pub fn least_frame_margin(&self, points: &[P3]) -> f32 {
-        let mut at = Vec::with_capacity(points.len());
-        for &p in points {
-            match self.frame_position(p) {
-                Some(uv) => at.push(uv),
-                None => return 0.0,
-            }
-        }
-        convex_hull(at)
-            .into_iter()
-            .map(|(u, v)| self.margin_at(u, v))
-            .fold(f32::INFINITY, f32::min)
     }
 
     /// `p` in pixel units of the image, when it lies in front of the viewpoint.
@@ -206,18 +212,7 @@ impl RangeImage {
 
     /// The margin of the pixel position `(u, v)`.
     fn margin_at(&self, u: f32, v: f32) -> f32 {
-        // Inside a counter-clockwise convex polygon every edge has the point on its left; the
-        // distance to the boundary is the smallest distance to an edge's line.
-        let n = self.frame.len();
-        (0..n)
-            .map(|i| {
-                let (a, b) = (self.frame[i], self.frame[(i + 1) % n]);
-                let (ex, ey) = (b.0 - a.0, b.1 - a.1);
-                let len = ex.hypot(ey).max(1e-6);
-                (ex * (v - a.1) - ey * (u - a.0)) / len
-            })
-            .fold(f32::INFINITY, f32::min)
-            .max(0.0)
+        margin_in(&self.frame, u, v).max(0.0)
     }
 
     /// The pixel `p` falls in and its range from the viewpoint.
@@ -315,6 +310,21 @@ impl RangeImage {
     pub fn measured_pixels(&self) -> usize {
         self.range.iter().filter(|r| r.is_finite()).count()
     }
+}
+
+/// The smallest signed distance from `(u, v)` to the lines of the edges of the counter-clockwise
+/// convex polygon `poly`: inside, every edge has the point on its left and this is the distance to
+/// the boundary; outside it is negative (at least minus the distance to the polygon).
+fn margin_in(poly: &[(f32, f32)], u: f32, v: f32) -> f32 {
+    let n = poly.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+            let len = ex.hypot(ey).max(1e-6);
+            (ex * (v - a.1) - ey * (u - a.0)) / len
+        })
+        .fold(f32::INFINITY, f32::min)
 }
 
 /// The area of a simple polygon (shoelace), 0 for fewer than 3 vertices.
@@ -428,14 +438,15 @@ mod tests {
         assert!((near_edge - 0.002).abs() < 0.003, "{near_edge}");
         assert_eq!(img.frame_margin([0.2, 0.0, 0.5]), 0.0);
         assert_eq!(img.frame_margin([0.0, 0.0, -0.5]), 0.0);
-        // Over a set, the least margin is that of its worst point (measured at its hull's corners).
-        let patch: Vec<P3> = points.iter().copied().filter(|p| p[0] > 0.03).collect();
-        let worst = patch
-            .iter()
-            .map(|&p| img.frame_margin(p))
-            .fold(f32::INFINITY, f32::min);
-        assert!((img.least_frame_margin(&patch) - worst).abs() < 1e-4);
-        assert_eq!(img.least_frame_margin(&[[0.0, 0.0, -0.5]]), 0.0);
+        // The wall is the table here: a set reaching its edge is cut by the frame, one inside it
+        // not; before the table is named, nothing is.
+        let mut img = img;
+        let edge: Vec<P3> = points.iter().copied().filter(|p| p[0] > 0.045).collect();
+        let inside: Vec<P3> = vec![[0.03, 0.0, 0.5], [0.0, 0.03, 0.5]];
+        assert!(!img.cut_by_frame(&edge, 3.0));
+        assert!(img.set_table([0.0, 0.0, 1.0, -0.5], 0.003) > 0.95);
+        assert!(img.cut_by_frame(&edge, 3.0));
+        assert!(!img.cut_by_frame(&inside, 3.0));
     }
 
     #[test]

@@ -86,10 +86,9 @@ pub fn visibility_tolerance(image: &RangeImage, range: f32) -> f32 {
 pub struct ClusterSummary {
     pub id: usize,
     pub observed_points: usize,
-    /// No observed point lies within [`FRAME_MARGIN_PX`] of the edge of the field of view and
-    /// the object stands on the table (its lowest observed point within [`RESTING_WITHIN`] of
-    /// it): the whole object is in the image, where it is to be grasped (see
-    /// [`SingleView::in_view`]). True when the frame's edge is unknown.
+    /// The object is not cut by the sensor's frame ([`RangeImage::cut_by_frame`] at
+    /// [`FRAME_MARGIN_PX`]): the whole object is in the image (see [`SingleView::in_view`]).
+    /// True when the frame's edge is unknown.
     pub in_view: bool,
     pub completion: Option<ClusterCompletion>,
 }
@@ -100,14 +99,11 @@ pub struct ClusterSummary {
 /// by the frame), and its mirror image or sides would be drawn from a part of it.
 pub const FRAME_MARGIN_PX: f32 = 3.0;
 
-/// How far above the table band an object's lowest observed point may lie for it to count as
-/// standing on the table (m): a round object's lowest visible point, seen from above, lies a
-/// fraction of its radius up.
-pub const RESTING_WITHIN: f32 = 0.02;
-
-/// Share of the measured field of view the table's pixels must span for the edge of what was
-/// measured to count as the edge of the sensor's frame: half (a table seen from above fills
-/// most of a tabletop frame; seen from its own height, almost none of it).
+/// Share of the measured field of view the table's pixels must span before any object is taken to
+/// be cut by the frame: half (a table seen from above fills most of a tabletop frame: 66–100 %
+/// on the real depth inputs). Even then only the stretches of edge the table reaches count as
+/// the frame ([`RangeImage::cut_by_frame`]): seen from table height, the near strip of table can
+/// span half of what was measured while the rest of its edge is the objects' own outline.
 pub const FRAME_FROM_TABLE: f32 = 0.5;
 
 /// What the single-view path did (written into the JSON).
@@ -168,7 +164,7 @@ pub fn prepare(
     complete: bool,
     seed: u64,
 ) -> Result<(PointCloud, SingleView)> {
-    let image = RangeImage::new(&c.points, viewpoint).ok_or_else(|| {
+    let mut image = RangeImage::new(&c.points, viewpoint).ok_or_else(|| {
         CoreError::Input("0 grasps: no point of the view lies in front of its viewpoint".into())
     })?;
     let (c, support) = pre.remove_table(c, seed, Some(viewpoint));
@@ -176,11 +172,10 @@ pub fn prepare(
     let credible = support.is_some_and(|s| {
         pre.support_plane.is_some() || behind_share(&c.points, s, band) <= MAX_BEHIND_SUPPORT
     });
-    // Where the edge of the sensor's frame is: known when the table fills the view (its pixels
-    // span at least `FRAME_FROM_TABLE` of what was measured); else what was measured ends at
-    // the objects' own outline (a camera at table height sees no table top) and no object is
+    // Where the edge of the sensor's frame is: only where the table reaches the edge of what was
+    // measured, and only when it spans at least `FRAME_FROM_TABLE` of it; else no object is
     // taken to be cut by the frame.
-    let frame_known = support.is_some_and(|s| image.frame_share_on(s, band) >= FRAME_FROM_TABLE);
+    let frame_known = support.is_some_and(|s| image.set_table(s, band) >= FRAME_FROM_TABLE);
     // The support is an obstacle no gripper part may cross, so what lies beyond it (the floor or
     // a wall behind a table's edge) cannot be grasped: no contact is spent there.
     let c = match support {
@@ -261,14 +256,8 @@ pub fn prepare(
             extra_n.extend(&cc.normals);
             extra_c.extend(std::iter::repeat_n(k as u32, cc.points.len()));
         }
-        let observed = &obs.points[range.clone()];
-        let on_table = support.is_none_or(|s| {
-            observed
-                .iter()
-                .any(|&p| signed_distance(s, p) <= band + RESTING_WITHIN)
-        });
         let in_view =
-            !frame_known || (on_table && image.least_frame_margin(observed) >= FRAME_MARGIN_PX);
+            !frame_known || !image.cut_by_frame(&obs.points[range.clone()], FRAME_MARGIN_PX);
         summaries.push(ClusterSummary {
             id: k,
             observed_points: members.len(),
