@@ -189,14 +189,6 @@ impl RangeImage {
         })
     }
 
-    /// How far (pixels) inside the field of view `p` lies: its distance to the edge of the convex
-    /// hull of the measured pixels, 0 outside it. A surface reaching that edge may continue where
-    /// the sensor did not look.
-    pub fn frame_margin(&self, p: P3) -> f32 {
-        self.frame_position(p)
-            .map_or(0.0, |(u, v)| self.margin_at(u, v))
-    }
-
     /// `p` in pixel units of the image, when it lies in front of the viewpoint.
     fn frame_position(&self, p: P3) -> Option<(f32, f32)> {
         let d = sub(p, self.viewpoint);
@@ -208,11 +200,6 @@ impl RangeImage {
             (dot(d, self.axes[0]) / zc - self.origin.0) / self.pixel,
             (dot(d, self.axes[1]) / zc - self.origin.1) / self.pixel,
         ))
-    }
-
-    /// The margin of the pixel position `(u, v)`.
-    fn margin_at(&self, u: f32, v: f32) -> f32 {
-        margin_in(&self.frame, u, v).max(0.0)
     }
 
     /// The pixel `p` falls in and its range from the viewpoint.
@@ -353,24 +340,25 @@ fn convex_hull(mut points: Vec<(f32, f32)>) -> Vec<(f32, f32)> {
     let turn = |o: (f32, f32), a: (f32, f32), b: (f32, f32)| {
         (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
     };
-    let mut hull: Vec<(f32, f32)> = Vec::with_capacity(2 * points.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &(f32, f32)>> = if pass == 0 {
-            Box::new(points.iter())
-        } else {
-            Box::new(points.iter().rev())
-        };
-        for &p in iter {
-            while hull.len() >= start + 2
-                && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(p);
+    // The lower chain left to right, then the upper one right to left; each drops the points
+    // that do not turn left, and its last point, which the other chain starts with.
+    let chain = |hull: &mut Vec<(f32, f32)>, p: (f32, f32), start: usize| {
+        while hull.len() >= start + 2 && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+        {
+            hull.pop();
         }
-        hull.pop();
+        hull.push(p);
+    };
+    let mut hull = Vec::with_capacity(2 * points.len());
+    for &p in &points {
+        chain(&mut hull, p, 0);
     }
+    hull.pop();
+    let start = hull.len();
+    for &p in points.iter().rev() {
+        chain(&mut hull, p, start);
+    }
+    hull.pop();
     hull
 }
 
@@ -424,29 +412,27 @@ mod tests {
     }
 
     #[test]
-    fn the_frame_margin_is_the_distance_to_the_edge_of_the_field_of_view() {
-        // The wall fills the view; a diamond-shaped hole of no return in its middle is no edge.
+    fn points_near_the_edge_of_a_view_the_table_fills_are_cut_by_the_frame() {
+        // The wall, seen square on, is the table; a diamond-shaped hole of no return in its
+        // middle is no edge.
         let points: Vec<P3> = wall()
             .into_iter()
             .filter(|p| p[0].abs() + p[1].abs() > 0.02)
             .collect();
-        let img = RangeImage::new(&points, [0.0; 3]).unwrap();
-        let px = img.pixel_angle() * 0.5; // metres per pixel on the wall
-        let centre = img.frame_margin([0.0, 0.0, 0.5]) * px;
-        assert!((centre - 0.05).abs() < 0.004, "{centre}");
-        let near_edge = img.frame_margin([0.048, 0.01, 0.5]) * px;
-        assert!((near_edge - 0.002).abs() < 0.003, "{near_edge}");
-        assert_eq!(img.frame_margin([0.2, 0.0, 0.5]), 0.0);
-        assert_eq!(img.frame_margin([0.0, 0.0, -0.5]), 0.0);
-        // The wall is the table here: a set reaching its edge is cut by the frame, one inside it
-        // not; before the table is named, nothing is.
-        let mut img = img;
-        let edge: Vec<P3> = points.iter().copied().filter(|p| p[0] > 0.045).collect();
-        let inside: Vec<P3> = vec![[0.03, 0.0, 0.5], [0.0, 0.03, 0.5]];
-        assert!(!img.cut_by_frame(&edge, 3.0));
+        let mut img = RangeImage::new(&points, [0.0; 3]).unwrap();
+        let px_m = img.pixel_angle() * 0.5; // a pixel's footprint on the wall (m)
+        let near_edge = [[0.047, 0.01, 0.5]]; // 3 mm inside the wall's edge
+        let inside = [[0.03, 0.0, 0.5], [0.0, 0.03, 0.5], [0.012, 0.0, 0.5]];
+        // Before the table is named, nothing is cut.
+        assert!(!img.cut_by_frame(&near_edge, 0.006 / px_m));
         assert!(img.set_table([0.0, 0.0, 1.0, -0.5], 0.003) > 0.95);
-        assert!(img.cut_by_frame(&edge, 3.0));
-        assert!(!img.cut_by_frame(&inside, 3.0));
+        // Within a margin of 5 mm the point is at the edge, within 1 mm it is not.
+        assert!(img.cut_by_frame(&near_edge, 0.005 / px_m));
+        assert!(!img.cut_by_frame(&near_edge, 0.001 / px_m));
+        assert!(!img.cut_by_frame(&inside, 0.005 / px_m));
+        // A set is cut when any of it is.
+        let mixed = [inside[0], near_edge[0]];
+        assert!(img.cut_by_frame(&mixed, 0.005 / px_m));
     }
 
     #[test]
