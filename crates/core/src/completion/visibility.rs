@@ -116,13 +116,8 @@ impl RangeImage {
                 img.range[k] = img.range[k].min(r);
             }
         }
-        img.frame = img.measured_hull();
+        img.frame = img.hull_where(|_, _| true);
         Some(img)
-    }
-
-    /// The convex hull of the measured pixels' centres, from each row's outermost two.
-    fn measured_hull(&self) -> Vec<(f32, f32)> {
-        self.hull_where(|_, _| true)
     }
 
     /// The convex hull of the centres of the measured pixels that pass `keep(pixel, range)`, from
@@ -181,7 +176,7 @@ impl RangeImage {
         }
         let at: Vec<(f32, f32)> = points
             .iter()
-            .filter_map(|&p| self.frame_position(p))
+            .filter_map(|&p| self.image_position(p).map(|(uv, _)| uv))
             .collect();
         convex_hull(at).into_iter().any(|(u, v)| {
             margin_in(&self.frame, u, v) < margin
@@ -189,28 +184,23 @@ impl RangeImage {
         })
     }
 
-    /// `p` in pixel units of the image, when it lies in front of the viewpoint.
-    fn frame_position(&self, p: P3) -> Option<(f32, f32)> {
-        let d = sub(p, self.viewpoint);
-        let zc = dot(d, self.axes[2]);
-        if zc <= 1e-6 || self.frame.len() < 3 {
-            return None;
-        }
-        Some((
-            (dot(d, self.axes[0]) / zc - self.origin.0) / self.pixel,
-            (dot(d, self.axes[1]) / zc - self.origin.1) / self.pixel,
-        ))
-    }
-
-    /// The pixel `p` falls in and its range from the viewpoint.
-    fn pixel_of(&self, p: P3) -> Option<(usize, f32)> {
+    /// `p` in pixel units of the image (not rounded, possibly outside it) and its offset from the
+    /// viewpoint, when it lies in front of the viewpoint.
+    fn image_position(&self, p: P3) -> Option<((f32, f32), P3)> {
         let d = sub(p, self.viewpoint);
         let zc = dot(d, self.axes[2]);
         if zc <= 1e-6 {
             return None;
         }
-        let u = ((dot(d, self.axes[0]) / zc - self.origin.0) / self.pixel).floor();
-        let v = ((dot(d, self.axes[1]) / zc - self.origin.1) / self.pixel).floor();
+        let u = (dot(d, self.axes[0]) / zc - self.origin.0) / self.pixel;
+        let v = (dot(d, self.axes[1]) / zc - self.origin.1) / self.pixel;
+        Some(((u, v), d))
+    }
+
+    /// The pixel `p` falls in and its range from the viewpoint.
+    fn pixel_of(&self, p: P3) -> Option<(usize, f32)> {
+        let ((u, v), d) = self.image_position(p)?;
+        let (u, v) = (u.floor(), v.floor());
         if u < 0.0 || v < 0.0 || u >= self.width as f32 || v >= self.height as f32 {
             return None;
         }

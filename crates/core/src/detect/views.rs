@@ -320,9 +320,9 @@ mod tests {
         assert_eq!(behind_share(&[], table, 0.005), 0.0);
     }
 
-    /// A camera 0.5 m above a 40 cm table (2 mm grid) seeing a 40 × 40 × 15 mm block in the middle and a bar
-    /// that runs off both sides of the view: contacts go to the cube only, the bar stays in the
-    /// cloud (an obstacle); with the cube alone every point may take a contact.
+    /// A camera 0.5 m above a 40 cm table (2 mm grid) seeing a 40 × 40 × 15 mm block in the
+    /// middle and a bar that runs off both sides of the view: contacts go to the block only, the
+    /// bar stays in the cloud (an obstacle); with the block alone every point may take a contact.
     #[test]
     fn contacts_go_to_the_objects_wholly_in_view() {
         let grid = |n: i32, f: &dyn Fn(f32, f32) -> Option<P3>| -> Vec<P3> {

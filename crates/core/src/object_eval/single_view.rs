@@ -256,11 +256,12 @@ pub fn evaluate_single_view(
             row.returned = v.len();
             row.valid = v.iter().filter(|x| x.0).count();
             row.through_table = v.iter().filter(|x| x.1).count();
-            row.with_hypothesised_contact = v.iter().filter(|x| x.2 > 0).count();
             for x in &v {
                 row.returned_by_hypothesised[x.2] += 1;
                 row.valid_by_hypothesised[x.2] += x.0 as usize;
             }
+            row.with_hypothesised_contact =
+                row.returned_by_hypothesised[1] + row.returned_by_hypothesised[2];
             let count = |k: u8| v.iter().filter(|x| x.3 == k).count();
             row.failed_miss = count(1);
             row.failed_opening = count(2);
