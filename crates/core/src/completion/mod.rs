@@ -54,7 +54,7 @@ pub fn complete_cluster(
     scene: &Scene,
     spacing: f32,
 ) -> ClusterCompletion {
-    let plane = symmetry::select_plane(points, scene);
+    let plane = symmetry::select_plane(points, normals, scene);
     let mut out = ClusterCompletion {
         plane,
         completed: false,

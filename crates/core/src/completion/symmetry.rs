@@ -176,14 +176,60 @@ fn score_plane(points: &[P3], plane: MirrorPlane, scene: &Scene) -> PlaneScore {
     }
 }
 
+/// Normals sampled to find the faces of a cluster ([`face_normals`]).
+const FACE_PROBE: usize = 400;
+/// A face: this share of the sampled normals within [`FACE_CONE_DEG`] of one direction.
+const FACE_SHARE: f32 = 0.15;
+const FACE_CONE_DEG: f32 = 10.0;
+/// Faces are told apart when their normals differ by more than this.
+const FACE_SEPARATION_DEG: f32 = 30.0;
+
+/// The normals of the flat faces the view shows (up to three): the direction with the most
+/// sampled normals within [`FACE_CONE_DEG`], the mean of those, then the same among the normals
+/// more than [`FACE_SEPARATION_DEG`] from the faces found, while a face holds [`FACE_SHARE`] of
+/// them. A box seen at a corner shows two or three faces, and its symmetry planes are parallel
+/// to them; the view ray and its rings pass between the faces, and the cluster's principal axes
+/// lie between them too, so without these no candidate is the box's plane.
+fn face_normals(normals: &[P3]) -> Vec<P3> {
+    let cone = FACE_CONE_DEG.to_radians().cos();
+    let apart = FACE_SEPARATION_DEG.to_radians().cos();
+    let unit: Vec<P3> = normals
+        .iter()
+        .filter(|n| crate::geometry::norm(**n) > 0.5)
+        .copied()
+        .collect();
+    let mut faces: Vec<P3> = Vec::new();
+    while faces.len() < 3 {
+        let free: Vec<P3> = unit
+            .iter()
+            .filter(|n| faces.iter().all(|f| dot(**n, *f) < apart))
+            .copied()
+            .collect();
+        let near = |a: P3| free.iter().filter(move |b| dot(a, **b) >= cone);
+        let Some(best) = free.iter().max_by_key(|a| near(**a).count()) else {
+            break;
+        };
+        if (near(*best).count() as f32) < FACE_SHARE * unit.len() as f32 {
+            break;
+        }
+        faces.push(normalize(near(*best).fold([0.0; 3], |s, n| add(s, *n))));
+    }
+    faces
+}
+
 /// Candidate plane normals: perpendicular to the table every 10°; without a table, the view ray
 /// and rings at 15°–60° around it. Both add the principal axes of the observed surface
-/// (projected into the table plane when there is one): a box face's normal and a long object's
-/// axis are among them exactly, where a 10°–15° grid would miss them.
-fn directions(view: P3, support: Option<[f32; 4]>, probe: &[P3]) -> Vec<P3> {
+/// and the normals of the faces it shows ([`face_normals`]), projected into the table plane when
+/// there is one: a box face's normal and a long object's axis are among them exactly, where a
+/// 10°–15° grid would miss them.
+fn directions(view: P3, support: Option<[f32; 4]>, probe: &[P3], normals: &[P3]) -> Vec<P3> {
     let mut v = grid_directions(view, support);
     let up = support.map(|s| normalize([s[0], s[1], s[2]]));
-    for a in crate::geometry::pca(probe).1 {
+    for a in crate::geometry::pca(probe)
+        .1
+        .into_iter()
+        .chain(face_normals(normals))
+    {
         let a = match up {
             Some(up) => sub(a, scale(up, dot(a, up))),
             None => a,
@@ -229,14 +275,14 @@ fn grid_directions(view: P3, support: Option<[f32; 4]>) -> Vec<P3> {
 
 /// Every candidate plane for the cluster `points` (offsets across the cluster's extent along each
 /// direction, in steps of 1 mm or 1/64 of the extent).
-pub fn candidate_planes(points: &[P3], scene: &Scene) -> Vec<MirrorPlane> {
+pub fn candidate_planes(points: &[P3], normals: &[P3], scene: &Scene) -> Vec<MirrorPlane> {
     if points.is_empty() {
         return Vec::new();
     }
     let probe = spread(points, SCORE_POINTS);
     let centroid = crate::geometry::mean(probe.iter().copied());
     let view = normalize(sub(centroid, scene.image.viewpoint));
-    directions(view, scene.support, &probe)
+    directions(view, scene.support, &probe, &spread(normals, FACE_PROBE))
         .into_iter()
         .flat_map(|m| {
             let (lo, hi) = span(&probe, m);
@@ -280,8 +326,8 @@ fn score_planes(planes: &[MirrorPlane], probe: &[P3], scene: &Scene) -> Vec<Plan
 /// choose the same planes as [`select_plane_exhaustive`] wherever either completes; a cluster
 /// that gets no completion may report another rejected plane (scoring every plane for the report
 /// alone took most of a cluttered view's time).
-pub fn select_plane(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
-    let planes = candidate_planes(points, scene);
+pub fn select_plane(points: &[P3], normals: &[P3], scene: &Scene) -> Option<PlaneScore> {
+    let planes = candidate_planes(points, normals, scene);
     let coarse = score_planes(&planes, &spread(points, COARSE_POINTS), scene);
     let mut finalist = vec![false; planes.len()];
     for min_hidden in [MIN_HIDDEN, scene.min_hidden()] {
@@ -310,8 +356,8 @@ pub fn select_plane(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
 /// [`choose_plane`] over every candidate scored on [`SCORE_POINTS`]: the reference
 /// [`select_plane`] must agree with.
 #[cfg(test)]
-pub fn select_plane_exhaustive(points: &[P3], scene: &Scene) -> Option<PlaneScore> {
-    let planes = candidate_planes(points, scene);
+pub fn select_plane_exhaustive(points: &[P3], normals: &[P3], scene: &Scene) -> Option<PlaneScore> {
+    let planes = candidate_planes(points, normals, scene);
     choose_plane(
         &score_planes(&planes, &spread(points, SCORE_POINTS), scene),
         scene.min_hidden(),
@@ -377,16 +423,45 @@ mod tests {
     }
 
     #[test]
+    fn the_faces_of_a_box_seen_at_a_corner_are_found_and_a_ball_has_none() {
+        // Two side faces and the top, 2° of scatter; then normals spread over a hemisphere.
+        let wobble = |k: usize| 0.035 * ((k as f32 * 2.4).sin());
+        let mut box_normals = Vec::new();
+        for k in 0..400 {
+            let w = wobble(k);
+            box_normals.push(match k % 4 {
+                0 | 1 => normalize([1.0, w, -w]),
+                2 => normalize([w, 1.0, w]),
+                _ => normalize([-w, w, 1.0]),
+            });
+        }
+        let faces = face_normals(&box_normals);
+        assert_eq!(faces.len(), 3, "{faces:?}");
+        assert!(faces[0][0] > 0.999, "the largest face first: {faces:?}");
+        for axis in [1, 2] {
+            assert!(faces.iter().any(|f| f[axis] > 0.999), "{faces:?}");
+        }
+        let ball: Vec<P3> = (0..400)
+            .map(|k| {
+                let (a, b) = (k as f32 * 2.399, (k as f32 + 0.5) / 400.0);
+                let r = (1.0 - b * b).sqrt();
+                [r * a.cos(), r * a.sin(), b]
+            })
+            .collect();
+        assert!(face_normals(&ball).is_empty());
+    }
+
+    #[test]
     fn with_a_table_every_plane_is_perpendicular_to_it() {
         let table = Some([0.0, 0.0, 1.0, 0.0]);
         let view = normalize([1.0, 0.0, -1.0]);
         // A mug standing (100 mm tall, 80 mm wide) and a hammer lying (30 mm tall, 200 mm long).
         for points in [block(0.08, 0.08, 0.10), block(0.20, 0.04, 0.03)] {
-            let d = directions(view, table, &points);
+            let d = directions(view, table, &points, &[]);
             assert!(d.len() >= 18);
             assert!(d.iter().all(|m| m[2].abs() < 1e-5), "{d:?}");
         }
         // Without a table the view ray itself is a candidate.
-        assert!(directions(view, None, &block(0.08, 0.08, 0.10)).contains(&view));
+        assert!(directions(view, None, &block(0.08, 0.08, 0.10), &[]).contains(&view));
     }
 }

@@ -285,15 +285,18 @@ fn the_coarse_plane_search_chooses_what_scoring_every_plane_chooses() {
             let v = c.viewpoints[0];
             let image = RangeImage::new(&c.points, v).unwrap();
             for support in [true, false] {
-                let (rest, plane) = remove_plane_ransac(&c, 0.005, 500, 0);
+                let (mut rest, plane) = remove_plane_ransac(&c, 0.005, 500, 0);
+                // As `detect` has them: toward the camera, so that the faces' normals are tried.
+                crate::cloud::preprocess::estimate_normals(&mut rest, 30);
                 let scene = Scene {
                     image: &image,
                     support: if support { plane } else { None },
                     credible: support,
                     tol: 0.005,
                 };
-                let fast = select_plane(&rest.points, &scene);
-                let full = select_plane_exhaustive(&rest.points, &scene);
+                let normals = rest.normals.as_deref().unwrap();
+                let fast = select_plane(&rest.points, normals, &scene);
+                let full = select_plane_exhaustive(&rest.points, normals, &scene);
                 let completes = |p: &Option<super::PlaneScore>| {
                     p.is_some_and(|p| p.completes(scene.min_hidden()))
                 };
@@ -358,7 +361,7 @@ fn a_bar_lying_under_a_camera_above_is_completed_only_on_a_credible_table() {
         credible,
         tol: 0.005,
     };
-    let seen_from_above = select_plane(&rest.points, &scene(true)).unwrap();
+    let seen_from_above = select_plane(&rest.points, &[], &scene(true)).unwrap();
     assert!(
         seen_from_above.completes(MIN_HIDDEN_MOSTLY_SEEN) && !seen_from_above.completes(MIN_HIDDEN),
         "{seen_from_above:?}"
@@ -368,7 +371,7 @@ fn a_bar_lying_under_a_camera_above_is_completed_only_on_a_credible_table() {
         seen_from_above.plane.normal[1].abs() > 0.95,
         "{seen_from_above:?}"
     );
-    let strict = select_plane(&rest.points, &scene(false));
+    let strict = select_plane(&rest.points, &[], &scene(false));
     assert!(
         !strict.is_some_and(|p| p.completes(MIN_HIDDEN)),
         "{strict:?}"
