@@ -274,7 +274,8 @@ fn grid_directions(view: P3, support: Option<[f32; 4]>) -> Vec<P3> {
 }
 
 /// Every candidate plane for the cluster `points` (offsets across the cluster's extent along each
-/// direction, in steps of 1 mm or 1/64 of the extent).
+/// direction, in steps of 1 mm or 1/64 of the extent); `normals` (outward, any number, may be
+/// empty) give the faces' directions ([`face_normals`]).
 pub fn candidate_planes(points: &[P3], normals: &[P3], scene: &Scene) -> Vec<MirrorPlane> {
     if points.is_empty() {
         return Vec::new();
