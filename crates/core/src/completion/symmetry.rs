@@ -206,13 +206,17 @@ fn face_normals(normals: &[P3]) -> Vec<P3> {
             .copied()
             .collect();
         let near = |a: P3| free.iter().filter(move |b| dot(a, **b) >= cone);
-        let Some(best) = free.iter().max_by_key(|a| near(**a).count()) else {
+        let Some((count, best)) = free
+            .iter()
+            .map(|&a| (near(a).count(), a))
+            .max_by_key(|&(count, _)| count)
+        else {
             break;
         };
-        if (near(*best).count() as f32) < FACE_SHARE * unit.len() as f32 {
+        if (count as f32) < FACE_SHARE * unit.len() as f32 {
             break;
         }
-        faces.push(normalize(near(*best).fold([0.0; 3], |s, n| add(s, *n))));
+        faces.push(normalize(near(best).fold([0.0; 3], |s, n| add(s, *n))));
     }
     faces
 }
