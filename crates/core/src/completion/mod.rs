@@ -23,6 +23,10 @@ use serde::Serialize;
 pub struct ClusterCompletion {
     /// The chosen plane and how the view judged it (the best-scoring one when rejected).
     pub plane: Option<PlaneScore>,
+    /// For a box seen at an edge, its second mirror plane, applied to the view and to the first
+    /// plane's image ([`symmetry::select_box_planes`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub second_plane: Option<PlaneScore>,
     /// Whether a hypothesised surface was added.
     pub completed: bool,
     /// Whether the plane completed the cluster (its mirror image and edge-on faces were added).
@@ -44,7 +48,8 @@ pub struct ClusterCompletion {
 }
 
 /// Mirrors the cluster `points` (outward `normals`) across the best plane the view supports
-/// ([`symmetry::select_plane`]) and adds the faces it saw edge-on ([`walls`]); when no plane
+/// ([`symmetry::select_plane`]; for a box seen at an edge, across its two planes,
+/// [`symmetry::select_box_planes`]) and adds the faces it saw edge-on ([`walls`]); when no plane
 /// does, on a credible table, adds its sides below its contour down to the table
 /// ([`walls::support_walls`]). Stepped at the cloud's `spacing` (m); hypothesised points within
 /// 1.5 × `spacing` of an observed one are dropped.
@@ -54,9 +59,13 @@ pub fn complete_cluster(
     scene: &Scene,
     spacing: f32,
 ) -> ClusterCompletion {
-    let plane = symmetry::select_plane(points, normals, scene);
+    let (plane, second_plane) = match symmetry::select_box_planes(points, normals, scene) {
+        Some((first, second)) => (Some(first), second),
+        None => (symmetry::select_plane(points, normals, scene), None),
+    };
     let mut out = ClusterCompletion {
         plane,
+        second_plane,
         completed: false,
         mirrored: false,
         hypothesised_points: 0,
@@ -93,6 +102,14 @@ pub fn complete_cluster(
             out.normals = n;
             out.points.extend(wq);
             out.normals.extend(wn);
+            if let Some(second) = second_plane {
+                let seen: Vec<P3> = points.iter().chain(&out.points).copied().collect();
+                let seen_n: Vec<P3> = normals.iter().chain(&out.normals).copied().collect();
+                let images = symmetry::mirror_images(&seen, &seen_n, &second.plane);
+                let (q, n) = keep_consistent(&CloudIndex::new(&seen), &images, scene, dedupe);
+                out.points.extend(q);
+                out.normals.extend(n);
+            }
         }
     }
     // The sides below the contour complete what no mirror plane could.

@@ -278,8 +278,8 @@ fn grid_directions(view: P3, support: Option<[f32; 4]>) -> Vec<P3> {
 }
 
 /// Every candidate plane for the cluster `points` (offsets across the cluster's extent along each
-/// direction, in steps of 1 mm or 1/64 of the extent); `normals` (outward, any number, may be
-/// empty) give the faces' directions ([`face_normals`]).
+/// direction, [`planes_along`]); `normals` (outward, any number, may be empty) give the faces'
+/// directions ([`face_normals`]).
 pub fn candidate_planes(points: &[P3], normals: &[P3], scene: &Scene) -> Vec<MirrorPlane> {
     if points.is_empty() {
         return Vec::new();
@@ -287,10 +287,16 @@ pub fn candidate_planes(points: &[P3], normals: &[P3], scene: &Scene) -> Vec<Mir
     let probe = spread(points, SCORE_POINTS);
     let centroid = crate::geometry::mean(probe.iter().copied());
     let view = normalize(sub(centroid, scene.image.viewpoint));
-    directions(view, scene.support, &probe, &spread(normals, FACE_PROBE))
-        .into_iter()
-        .flat_map(|m| {
-            let (lo, hi) = span(&probe, m);
+    let dirs = directions(view, scene.support, &probe, &spread(normals, FACE_PROBE));
+    planes_along(&probe, &dirs)
+}
+
+/// Planes with each normal of `dirs`, offset across the extent of `probe` along it in steps of
+/// 1 mm or 1/64 of the extent.
+fn planes_along(probe: &[P3], dirs: &[P3]) -> Vec<MirrorPlane> {
+    dirs.iter()
+        .flat_map(|&m| {
+            let (lo, hi) = span(probe, m);
             let ds = ((hi - lo) / 64.0).max(0.001);
             let n = ((hi - lo) / ds) as usize + 1;
             (0..=n).map(move |k| MirrorPlane {
@@ -299,6 +305,57 @@ pub fn candidate_planes(points: &[P3], normals: &[P3], scene: &Scene) -> Vec<Mir
             })
         })
         .collect()
+}
+
+/// Two faces count as at right angles when their normals are within this of perpendicular.
+const SQUARE_TOL_DEG: f32 = 10.0;
+
+/// Two faces the view shows at right angles ([`face_normals`]): a box seen at an edge. With a
+/// table both must be upright (within [`SQUARE_TOL_DEG`] of parallel to it): a lid or top at
+/// right angles to one side is what a bottle shows too, and only two side faces tell that the
+/// object has two perpendicular mirror planes across the table.
+fn box_faces(normals: &[P3], support: Option<[f32; 4]>) -> Option<(P3, P3)> {
+    let off = SQUARE_TOL_DEG.to_radians().sin();
+    let upright =
+        |f: &P3| support.is_none_or(|s| dot(*f, normalize([s[0], s[1], s[2]])).abs() < off);
+    let faces: Vec<P3> = face_normals(&spread(normals, FACE_PROBE))
+        .into_iter()
+        .filter(upright)
+        .collect();
+    faces.iter().enumerate().find_map(|(i, a)| {
+        faces[i + 1..]
+            .iter()
+            .find(|b| dot(*a, **b).abs() < off)
+            .map(|b| (*a, *b))
+    })
+}
+
+/// A box seen at an edge ([`box_faces`]) hides the two faces opposite the two it shows, and a
+/// single mirror plane hypothesises one: of the planes parallel to the faces seen, the one
+/// [`choose_plane`] keeps, and the best perpendicular to it that completes too. Only these planes
+/// are tried: the general search ([`select_plane`]) keeps planes across the view ray behind such
+/// a box, which contradict the view a little less (GraspNet's cheezit cloud: 0.9–2 % of the
+/// mirrored points against the box's own 3–5 %) and complete it into a diamond no jaw spans.
+/// `None` when the view shows no box edge or neither of its planes completes.
+pub fn select_box_planes(
+    points: &[P3],
+    normals: &[P3],
+    scene: &Scene,
+) -> Option<(PlaneScore, Option<PlaneScore>)> {
+    let (a, b) = box_faces(normals, scene.support)?;
+    let up = scene.support.map(|s| normalize([s[0], s[1], s[2]]));
+    let dirs = [a, b].map(|d| normalize(up.map_or(d, |up| sub(d, scale(up, dot(d, up))))));
+    let probe = spread(points, SCORE_POINTS);
+    let scored = score_planes(&planes_along(&probe, &dirs), &probe, scene);
+    let min_hidden = scene.min_hidden();
+    let first = choose_plane(&scored, min_hidden).filter(|s| s.completes(min_hidden))?;
+    let off = SQUARE_TOL_DEG.to_radians().sin();
+    let across: Vec<PlaneScore> = scored
+        .into_iter()
+        .filter(|s| dot(s.plane.normal, first.plane.normal).abs() < off)
+        .collect();
+    let second = choose_plane(&across, min_hidden).filter(|s| s.completes(min_hidden));
+    Some((first, second))
 }
 
 /// The smallest and largest `m · p` over `points`.

@@ -266,6 +266,51 @@ fn a_view_from_table_height_finds_the_table_with_the_object_in_front_of_it() {
     }
 }
 
+/// How many of `points` lie on the box face at `side × HALF[axis]` from the centre, facing out.
+fn on_hidden_face(points: &[P3], normals: &[P3], axis: usize, side: f32) -> usize {
+    points
+        .iter()
+        .zip(normals)
+        .filter(|(p, n)| {
+            (p[axis] - CENTRE[axis] - side * HALF[axis]).abs() < 0.003
+                && n[axis] * side > 0.9
+                && to_box_surface(**p) < 0.003
+        })
+        .count()
+}
+
+#[test]
+fn a_box_seen_at_an_edge_gets_both_hidden_side_faces_with_or_without_the_table() {
+    use super::symmetry::Scene;
+    use super::visibility::RangeImage;
+    use crate::cloud::preprocess::{estimate_normals, remove_plane_ransac};
+    // Seen from 30° up and 40° around, the box shows its +x and +y faces and hides −x and −y.
+    let c = view();
+    let v = c.viewpoints[0];
+    let image = RangeImage::new(&c.points, v).unwrap();
+    let (mut rest, plane) = remove_plane_ransac(&c, 0.005, 500, 0);
+    assert!(plane.is_some());
+    estimate_normals(&mut rest, 30);
+    let normals = rest.normals.clone().unwrap();
+    for support in [plane, None] {
+        let scene = Scene {
+            image: &image,
+            support,
+            credible: support.is_some(),
+            tol: 0.005,
+        };
+        let cc = super::complete_cluster(&rest.points, &normals, &scene, 0.002);
+        assert!(cc.second_plane.is_some(), "table {support:?}: {cc:?}");
+        for (axis, side) in [(0, -1.0), (1, -1.0)] {
+            let n = on_hidden_face(&cc.points, &cc.normals, axis, side);
+            assert!(
+                n > 200,
+                "table {support:?}: {n} points on face {axis} {side}"
+            );
+        }
+    }
+}
+
 #[test]
 fn the_coarse_plane_search_chooses_what_scoring_every_plane_chooses() {
     use super::symmetry::{select_plane, select_plane_exhaustive, Scene};
