@@ -221,6 +221,16 @@ fn face_normals(normals: &[P3]) -> Vec<P3> {
     faces
 }
 
+/// The table's unit normal, when there is a table.
+fn table_up(support: Option<[f32; 4]>) -> Option<P3> {
+    support.map(|s| normalize([s[0], s[1], s[2]]))
+}
+
+/// `d` projected into the table plane (its component along `up` removed); `d` without a table.
+fn level(d: P3, up: Option<P3>) -> P3 {
+    up.map_or(d, |up| sub(d, scale(up, dot(d, up))))
+}
+
 /// Candidate plane normals: perpendicular to the table every 10°; without a table, the view ray
 /// and rings at 15°–60° around it. Both add the principal axes of the observed surface
 /// and the normals of the faces it shows ([`face_normals`]), projected into the table plane when
@@ -228,16 +238,13 @@ fn face_normals(normals: &[P3]) -> Vec<P3> {
 /// 10°–15° grid would miss them.
 fn directions(view: P3, support: Option<[f32; 4]>, probe: &[P3], normals: &[P3]) -> Vec<P3> {
     let mut v = grid_directions(view, support);
-    let up = support.map(|s| normalize([s[0], s[1], s[2]]));
+    let up = table_up(support);
     for a in crate::geometry::pca(probe)
         .1
         .into_iter()
         .chain(face_normals(normals))
     {
-        let a = match up {
-            Some(up) => sub(a, scale(up, dot(a, up))),
-            None => a,
-        };
+        let a = level(a, up);
         if crate::geometry::norm(a) > 1e-3 {
             v.push(normalize(a));
         }
@@ -247,9 +254,8 @@ fn directions(view: P3, support: Option<[f32; 4]>, probe: &[P3], normals: &[P3])
 
 fn grid_directions(view: P3, support: Option<[f32; 4]>) -> Vec<P3> {
     let step = AZIMUTH_STEP_DEG.to_radians();
-    match support {
-        Some(s) => {
-            let up = normalize([s[0], s[1], s[2]]);
+    match table_up(support) {
+        Some(up) => {
             let e1 = normalize(any_perpendicular(up));
             let e2 = cross(up, e1);
             (0..(180.0 / AZIMUTH_STEP_DEG) as usize)
@@ -316,8 +322,8 @@ const SQUARE_TOL_DEG: f32 = 10.0;
 /// object has two perpendicular mirror planes across the table.
 fn box_faces(normals: &[P3], support: Option<[f32; 4]>) -> Option<(P3, P3)> {
     let off = SQUARE_TOL_DEG.to_radians().sin();
-    let upright =
-        |f: &P3| support.is_none_or(|s| dot(*f, normalize([s[0], s[1], s[2]])).abs() < off);
+    let up = table_up(support);
+    let upright = |f: &P3| up.is_none_or(|up| dot(*f, up).abs() < off);
     let faces: Vec<P3> = face_normals(&spread(normals, FACE_PROBE))
         .into_iter()
         .filter(upright)
@@ -343,8 +349,8 @@ pub fn select_box_planes(
     scene: &Scene,
 ) -> Option<(PlaneScore, Option<PlaneScore>)> {
     let (a, b) = box_faces(normals, scene.support)?;
-    let up = scene.support.map(|s| normalize([s[0], s[1], s[2]]));
-    let dirs = [a, b].map(|d| normalize(up.map_or(d, |up| sub(d, scale(up, dot(d, up))))));
+    let up = table_up(scene.support);
+    let dirs = [a, b].map(|d| normalize(level(d, up)));
     let probe = spread(points, SCORE_POINTS);
     let scored = score_planes(&planes_along(&probe, &dirs), &probe, scene);
     let min_hidden = scene.min_hidden();
