@@ -12,3 +12,7 @@ run gqcnn_primesense $D/gqcnn_primesense_single_object/depth_0.npy --intrinsics 
 run gqcnn_phoxi_clutter $D/gqcnn_phoxi_clutter/depth_0.npy --intrinsics $D/gqcnn_phoxi_clutter/phoxi.intr --remove-plane-mm 5
 run gpd_table_mug $D/gpd/table_mug.pcd --remove-plane-mm 8
 run pcl_stereo_mug $D/pcl_table_scene_mug_stereo/table_scene_mug_stereo_textured.pcd --remove-plane-mm 8
+# The two gqcnn cameras again with their shipped calibration (autolab .tf, camera -> world): in the
+# world frame, whose up (+z) a calibrated mount gives.
+run gqcnn_primesense_world $D/gqcnn_primesense_single_object/depth_0.npy --intrinsics $D/gqcnn_primesense_single_object/primesense.intr --extrinsic $D/gqcnn_primesense_single_object/primesense.tf --frame world --up 0,0,1 --remove-plane-mm 5
+run gqcnn_phoxi_clutter_world $D/gqcnn_phoxi_clutter/depth_0.npy --intrinsics $D/gqcnn_phoxi_clutter/phoxi.intr --extrinsic $D/gqcnn_phoxi_clutter/phoxi_to_world.tf --frame world --up 0,0,1 --remove-plane-mm 5

@@ -370,6 +370,22 @@ fn detect_extrinsics_count() {
 }
 
 #[test]
+fn detect_extrinsic_tf_not_rigid() {
+    let f = Fixtures::new();
+    // An autolab `.tf` whose rotation rows are sheared.
+    let tf = write(
+        &f.d,
+        "cam_to_world.tf",
+        b"cam\nworld\n0 0 0\n1 0.5 0\n0 1 0\n0 0 1\n",
+    );
+    let out = f.d.join("g.json");
+    let args = detect(&f.demo, &["--extrinsic", &p(&tf), "--out", &p(&out)]);
+    refused(&args, "cam_to_world.tf");
+    refused(&args, "not orthonormal");
+    assert!(!out.exists(), "partial output");
+}
+
+#[test]
 fn detect_unknown_scorer() {
     let f = Fixtures::new();
     refused(

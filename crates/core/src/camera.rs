@@ -197,10 +197,28 @@ pub fn extrinsics_matrix(e: &Extrinsics) -> [[f32; 4]; 4] {
     ]
 }
 
-/// Parses a 4×4 rigid transform written as 4 lines of 4 numbers (see [`parse_matrix`] and
-/// [`extrinsics_from_matrix`]).
+/// Parses a rigid transform (sensor → target): 4 lines of 4 numbers (see [`parse_matrix`] and
+/// [`extrinsics_from_matrix`]), or the `.tf` files of Berkeley's autolab (gqcnn, Dex-Net
+/// calibrations): a line naming the from frame, one naming the to frame, the translation, then
+/// the rotation's three rows.
 pub fn parse_extrinsics(text: &str) -> Result<Extrinsics> {
-    let t = parse_matrix::<4, 4>(text, "extrinsic")?;
+    let lines: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    let names_frame = |l: &str| l.split_whitespace().count() == 1 && l.parse::<f32>().is_err();
+    let t = if lines.len() == 6 && names_frame(lines[0]) && names_frame(lines[1]) {
+        let what = format!("extrinsic ({} → {} .tf)", lines[0], lines[1]);
+        let [t] = parse_matrix::<1, 3>(lines[2], &format!("{what} translation"))?;
+        let r = parse_matrix::<3, 3>(&lines[3..].join("\n"), &format!("{what} rotation"))?;
+        std::array::from_fn(|i| match i {
+            3 => [0.0, 0.0, 0.0, 1.0],
+            _ => [r[i][0], r[i][1], r[i][2], t[i]],
+        })
+    } else {
+        parse_matrix::<4, 4>(text, "extrinsic")?
+    };
     extrinsics_from_matrix(&t).map_err(CoreError::Input)
 }
 
@@ -331,5 +349,17 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("4×4"));
+    }
+
+    #[test]
+    fn autolab_tf_files_read_as_the_same_transform() {
+        let tf = "phoxi\nworld\n0.5 0 1\n0 -1 0\n1 0 0\n0 0 1\n";
+        let e = parse_extrinsics("0 -1 0 0.5\n1 0 0 0\n0 0 1 1\n0 0 0 1\n").unwrap();
+        assert_eq!(parse_extrinsics(tf).unwrap(), e);
+        // Its errors name the part that is wrong.
+        let short = parse_extrinsics("phoxi\nworld\n0.5 0\n0 -1 0\n1 0 0\n0 0 1\n");
+        assert!(short.unwrap_err().to_string().contains("translation"));
+        let shear = parse_extrinsics("phoxi\nworld\n0 0 0\n1 0.5 0\n0 1 0\n0 0 1\n");
+        assert!(shear.unwrap_err().to_string().contains("orthonormal"));
     }
 }

@@ -71,8 +71,10 @@ pub struct Args {
     /// Camera intrinsics (3×3 text or a .intr JSON): makes .png/.npy inputs depth images.
     #[arg(long)]
     pub intrinsics: Option<PathBuf>,
-    /// A 4×4 sensor→target transform per input, in input order (then one per --stereo rig);
-    /// outputs are then in the target frame (name it with --frame).
+    /// A sensor→target transform per input, in input order (then one per --stereo rig): 4 lines
+    /// of 4 numbers, or an autolab `.tf` file (gqcnn / Dex-Net calibrations: from frame, to
+    /// frame, translation, rotation rows); outputs are then in the target frame (name it with
+    /// --frame).
     #[arg(long = "extrinsic")]
     pub extrinsics: Vec<PathBuf>,
     /// Name of the output frame written into the JSON.

@@ -15,7 +15,7 @@ use super::grid::UniformGrid;
 use super::index::CloudIndex;
 use super::view_depth::{cloud_spacing, ViewDepth};
 use super::PointCloud;
-use crate::geometry::{cross, dot, norm, normalize, oriented_toward, pca, scale, sub, P3};
+use crate::geometry::{add, cross, dot, norm, normalize, oriented_toward, pca, scale, sub, P3};
 
 fn is_finite3(p: &P3) -> bool {
     p.iter().all(|v| v.is_finite())
@@ -343,6 +343,43 @@ const RANSAC_PROBE: usize = 4096;
 /// Hypotheses then counted on every point.
 const RANSAC_FINALISTS: usize = 16;
 
+/// Smallest share of a level support hypothesis' probed inliers whose normals lie within
+/// [`FLAT_NORMAL_DEG`] of the plane's. A table's inliers are the table: flat. A camera at table
+/// height sees the table only near itself (grazing incidence drops the rest), and a plane
+/// pivoting on that strip, tilted a degree or two, takes the bottom 10–15 mm of the objects
+/// half a metre away as inliers too, more of them than the table: their normals lie across the
+/// plane (rendered views of the hammer and the screwdriver from table height, told up 2° off:
+/// supports 2–19 mm above the table, half of each tool removed with it).
+const MIN_FLAT_INLIERS: f32 = 0.8;
+const FLAT_NORMAL_DEG: f32 = 30.0;
+/// Neighbours of the normals used by the flatness test.
+const FLAT_NORMAL_K: usize = 16;
+
+/// Share of the `probe` points within `distance` of `plane` whose `normals` (one per probe
+/// point, either sign) lie within [`FLAT_NORMAL_DEG`] of the plane's normal; 1 without inliers.
+fn flat_share(
+    points: &[P3],
+    probe: &[usize],
+    normals: &[P3],
+    plane: [f32; 4],
+    distance: f32,
+) -> f32 {
+    let cos = FLAT_NORMAL_DEG.to_radians().cos();
+    let u = [plane[0], plane[1], plane[2]];
+    let (mut inliers, mut flat) = (0usize, 0usize);
+    for (&i, n) in probe.iter().zip(normals) {
+        if signed_distance(plane, points[i]).abs() <= distance {
+            inliers += 1;
+            flat += (dot(*n, u).abs() >= cos) as usize;
+        }
+    }
+    if inliers == 0 {
+        1.0
+    } else {
+        flat as f32 / inliers as f32
+    }
+}
+
 fn count_inliers(points: &[P3], idx: &[usize], plane: [f32; 4], distance: f32) -> usize {
     idx.iter()
         .filter(|&&i| signed_distance(plane, points[i]).abs() <= distance)
@@ -522,7 +559,19 @@ pub fn remove_support_under(
         let (rest, found) = ransac_plane(cloud, distance, iterations, seed, Some(limit));
         if let Some(plane) = found {
             if (finite - rest.points.len()) as f32 >= share * finite as f32 {
-                return (rest, Some(facing(plane, up)));
+                let plane = facing(plane, up);
+                let table: Vec<P3> = (cloud.points.iter())
+                    .filter(|p| is_finite3(p) && signed_distance(plane, **p).abs() <= distance)
+                    .copied()
+                    .collect();
+                let plane = through_resting_contour(&table, &cloud.points, plane, distance);
+                let off: Vec<usize> = (0..cloud.points.len())
+                    .filter(|&i| {
+                        is_finite3(&cloud.points[i])
+                            && signed_distance(plane, cloud.points[i]).abs() > distance
+                    })
+                    .collect();
+                return (subset(cloud, &off), Some(plane));
             }
         }
     }
@@ -532,7 +581,82 @@ pub fn remove_support_under(
     let k = ((heights.len() as f32 * BELOW_SUPPORT_SHARE) as usize).min(heights.len() - 1);
     let (_, &mut low, _) = heights.select_nth_unstable_by(k, f32::total_cmp);
     let plane = [up[0], up[1], up[2], -low];
+    let plane = through_resting_contour(&[], &cloud.points, plane, distance);
     (above(cloud, plane, distance), Some(plane))
+}
+
+/// Cells (m) in which the lowest point of the objects is taken ([`through_resting_contour`]).
+const CONTOUR_CELL: f32 = 0.01;
+/// The fit's prior: how far (rad) the table may tilt from the plane it starts from (an IMU's
+/// gravity is good to a degree or two), against the depth noise of one point (m, ~1 mm at
+/// half a metre).
+const TILT_PRIOR_RAD: f64 = 0.035;
+const HEIGHT_NOISE_M: f64 = 0.001;
+
+/// The table `plane` (normal up) refitted through the points seen on it (`table`) and the lowest
+/// point of the `objects` in each [`CONTOUR_CELL`] within two `distance`s of it: the objects rest
+/// on the table, so where they meet it is table too. It matters where the table's inliers do
+/// not fix its tilt: a camera at table height sees only a strip of table near itself, half a
+/// metre from the objects, or none, and a plane fitted to that strip, or put under the objects
+/// square to an up 2° off, lay up to 6.6 mm below the true table under a bar lying there
+/// (grippers then reached into the real table). Least squares of the heights with a prior on the
+/// tilt ([`TILT_PRIOR_RAD`], [`HEIGHT_NOISE_M`]): points far apart fix it (the strip and the
+/// contour half a metre away, or a contour along a bar), a table seen from above keeps its own,
+/// and a direction no points span (across a bar's contour line) keeps the plane's.
+fn through_resting_contour(
+    table: &[P3],
+    objects: &[P3],
+    plane: [f32; 4],
+    distance: f32,
+) -> [f32; 4] {
+    let u = [plane[0], plane[1], plane[2]];
+    let e1 = normalize(crate::geometry::any_perpendicular(u));
+    let e2 = cross(u, e1);
+    let mut lowest: std::collections::BTreeMap<(i64, i64), (f32, P3)> = Default::default();
+    for &p in objects.iter().filter(|p| is_finite3(p)) {
+        let h = signed_distance(plane, p);
+        if h.abs() > 2.0 * distance {
+            continue;
+        }
+        let cell = (
+            (dot(e1, p) / CONTOUR_CELL).floor() as i64,
+            (dot(e2, p) / CONTOUR_CELL).floor() as i64,
+        );
+        let e = lowest.entry(cell).or_insert((h, p));
+        if h < e.0 {
+            *e = (h, p);
+        }
+    }
+    let points: Vec<P3> = (table.iter().copied())
+        .chain(lowest.values().map(|&(_, p)| p))
+        .collect();
+    if points.len() < 3 {
+        return plane;
+    }
+    // Heights h = d + a x + b y over the plane's own axes, ridge on the tilt (a, b).
+    let c = crate::geometry::mean(points.iter().copied());
+    let ridge = (HEIGHT_NOISE_M / TILT_PRIOR_RAD).powi(2);
+    let mut m = nalgebra::Matrix3::<f64>::zeros();
+    let mut r = nalgebra::Vector3::<f64>::zeros();
+    for p in &points {
+        let q = sub(*p, c);
+        let v = nalgebra::Vector3::new(1.0, dot(e1, q) as f64, dot(e2, q) as f64);
+        m += v * v.transpose();
+        r += v * dot(u, q) as f64;
+    }
+    m[(1, 1)] += ridge;
+    m[(2, 2)] += ridge;
+    let Some(x) = m.lu().solve(&r) else {
+        return plane;
+    };
+    let n = sub(u, add(scale(e1, x[1] as f32), scale(e2, x[2] as f32)));
+    let len = norm(n);
+    let refit = [n[0], n[1], n[2], -dot(n, c) - x[0] as f32].map(|v| v / len);
+    if refit.iter().all(|v| v.is_finite()) {
+        refit
+    } else {
+        plane
+    }
 }
 
 /// `plane` (unit normal) turned so that its normal has a positive component along `dir`.
@@ -584,6 +708,14 @@ fn ransac_plane(
             .map(|_| finite[probe_rng.gen_range(0..n)])
             .collect()
     };
+    // A level support's inliers must be flat ([`MIN_FLAT_INLIERS`]): normals at the probe.
+    let probe_normals = matches!(support, Some(Support::Level { .. }))
+        .then(|| estimate_normals_at(cloud, &CloudIndex::new(pts), FLAT_NORMAL_K, &probe));
+    let flat = |plane: [f32; 4]| {
+        probe_normals
+            .as_ref()
+            .is_none_or(|ns| flat_share(pts, &probe, ns, plane, distance) >= MIN_FLAT_INLIERS)
+    };
     let mut hypotheses: Vec<([f32; 4], usize)> = Vec::new();
     for _ in 0..iterations {
         let a = finite[rng.gen_range(0..n)];
@@ -606,7 +738,9 @@ fn ransac_plane(
         let allowed = match support {
             // Level, with the scene standing on it.
             Some(Support::Level { up, max_below }) => {
-                dot(u, up).abs() >= min_cos && below_share(facing(plane, up)) <= max_below
+                dot(u, up).abs() >= min_cos
+                    && below_share(facing(plane, up)) <= max_below
+                    && flat(plane)
             }
             // The scene in front of it.
             Some(Support::Facing {
@@ -649,6 +783,7 @@ fn ransac_plane(
         let refined = [u[0], u[1], u[2], -dot(u, c)];
         if refined.iter().all(|v| v.is_finite())
             && count_inliers(pts, &finite, refined, distance) >= cnt
+            && flat(refined)
         {
             plane = refined;
         }

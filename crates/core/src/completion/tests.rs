@@ -222,6 +222,42 @@ fn told_which_way_is_up_a_view_from_table_height_finds_the_table_or_puts_it_unde
 }
 
 #[test]
+fn told_which_way_is_up_a_view_from_table_height_keeps_a_low_bar_whole() {
+    // A bar 180 × 26 × 26 mm (a tool's handle) lying on the table, seen from its own height, up
+    // given 2° off: the camera sees the table only near itself, and a level plane pivoting on
+    // that strip took the bar's lower half as inliers too (its inliers are not flat), while a
+    // plane fitted to the strip alone missed the table under the bar by millimetres (its tilt
+    // is the bar's contour's to tell).
+    use crate::cloud::preprocess::remove_support_under;
+    let bar = box_mesh([0.0, 0.0, 0.013], [0.09, 0.013, 0.013]);
+    for azimuth in [30.0f32, 60.0, 100.0] {
+        let (cloud, table) =
+            single_view_cloud(&bar, &SensorSetup::default(), 0.0, azimuth, 1).unwrap();
+        let n = [table[0], table[1], table[2]];
+        let above = |p: &P3| dot(n, *p) + table[3];
+        let on_bar = |c: &PointCloud| c.points.iter().filter(|p| above(p) > 0.006).count();
+        let c = preprocess().geometry_keeping_plane(cloud);
+        let up = crate::object_eval::single_view::tilted_up(table);
+        let (rest, found) = remove_support_under(&c, 0.005, 500, 0, up);
+        let s = found.unwrap();
+        for x in [-0.09f32, 0.09] {
+            let foot = [x, 0.0, -table[3]];
+            let height = -(dot([s[0], s[1], s[2]], foot) + s[3]) / s[2];
+            assert!(
+                height.abs() < 0.003,
+                "azimuth {azimuth}: table {height} m above the true one at x = {x}"
+            );
+        }
+        assert!(
+            on_bar(&rest) * 10 >= on_bar(&c) * 9,
+            "azimuth {azimuth}: {} of {} bar points kept",
+            on_bar(&rest),
+            on_bar(&c)
+        );
+    }
+}
+
+#[test]
 fn a_view_from_table_height_finds_the_table_with_the_object_in_front_of_it() {
     // At 0° elevation the table returns only a strip in front of the object: the dominant plane
     // is then a slice through the object and that strip, tilted up to meet it, with the object's

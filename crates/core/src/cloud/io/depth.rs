@@ -5,7 +5,7 @@ use std::io::BufReader;
 use std::path::Path;
 
 use super::{extension, ferr};
-use crate::camera::{extrinsics_from_matrix, Extrinsics, Intrinsics};
+use crate::camera::{parse_extrinsics, Extrinsics, Intrinsics};
 use crate::cloud::PointCloud;
 use crate::error::{CoreError, Result};
 
@@ -25,14 +25,13 @@ pub fn load_intrinsics(path: impl AsRef<Path>) -> Result<Intrinsics> {
     Intrinsics::parse(&text).map_err(|e| e.in_file(path))
 }
 
-/// Reads a 4×4 rigid transform (sensor → target frame): last row `0 0 0 1`, rotation orthonormal
-/// and not a reflection (see [`extrinsics_from_matrix`]).
+/// Reads a rigid transform (sensor → target frame): a 4×4 matrix (last row `0 0 0 1`, rotation
+/// orthonormal and not a reflection) or an autolab `.tf` file ([`parse_extrinsics`]).
 pub fn load_extrinsic(path: impl AsRef<Path>) -> Result<Extrinsics> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path)
         .map_err(|e| CoreError::io(path, "cannot read extrinsic", e))?;
-    let t = parse_matrix::<4, 4>(&text, "extrinsic").map_err(|e| CoreError::file(path, e))?;
-    extrinsics_from_matrix(&t).map_err(|m| CoreError::file(path, m))
+    parse_extrinsics(&text).map_err(|e| CoreError::file(path, e))
 }
 
 /// Back-projects a row-major depth image (metres) through pinhole intrinsics `k`
@@ -167,6 +166,17 @@ mod tests {
         let k = load_intrinsics(data("scenes/gqcnn_phoxi_clutter/phoxi.intr")).unwrap();
         let c = load_depth(data("scenes/gqcnn_phoxi_clutter/depth_0.npy"), k).unwrap();
         assert!(c.points.len() < 386 * 516 && c.points.len() > 386 * 516 / 2);
+        // Their calibrations (autolab .tf): both cameras look down on the world's table.
+        for tf in [
+            "scenes/gqcnn_phoxi_clutter/phoxi_to_world.tf",
+            "scenes/gqcnn_primesense_single_object/primesense.tf",
+        ] {
+            let e = load_extrinsic(data(tf)).unwrap();
+            let forward = crate::camera::rotate(&e, [0.0, 0.0, 1.0]);
+            assert!(forward[2] < -0.9, "{tf}: optical axis {forward:?}");
+            let height = e.translation.vector[2];
+            assert!((0.4..1.5).contains(&height), "{tf}: camera {height} m up");
+        }
     }
 
     #[test]
