@@ -565,13 +565,7 @@ pub fn remove_support_under(
                     .copied()
                     .collect();
                 let plane = through_resting_contour(&table, &cloud.points, plane, distance);
-                let off: Vec<usize> = (0..cloud.points.len())
-                    .filter(|&i| {
-                        is_finite3(&cloud.points[i])
-                            && signed_distance(plane, cloud.points[i]).abs() > distance
-                    })
-                    .collect();
-                return (subset(cloud, &off), Some(plane));
+                return (off_plane(cloud, plane, distance), Some(plane));
             }
         }
     }
@@ -674,6 +668,17 @@ fn above(cloud: &PointCloud, plane: [f32; 4], distance: f32) -> PointCloud {
     let keep: Vec<usize> = (0..cloud.points.len())
         .filter(|&i| {
             is_finite3(&cloud.points[i]) && signed_distance(plane, cloud.points[i]) > distance
+        })
+        .collect();
+    subset(cloud, &keep)
+}
+
+/// The finite points of `cloud` more than `distance` from `plane` (unit normal), either side:
+/// the cloud without the plane's inliers.
+fn off_plane(cloud: &PointCloud, plane: [f32; 4], distance: f32) -> PointCloud {
+    let keep: Vec<usize> = (0..cloud.points.len())
+        .filter(|&i| {
+            is_finite3(&cloud.points[i]) && signed_distance(plane, cloud.points[i]).abs() > distance
         })
         .collect();
     subset(cloud, &keep)
@@ -788,12 +793,7 @@ fn ransac_plane(
             plane = refined;
         }
     }
-    let keep: Vec<usize> = finite
-        .iter()
-        .copied()
-        .filter(|&i| !on(plane, pts[i]))
-        .collect();
-    let rest = subset(cloud, &keep);
+    let rest = off_plane(cloud, plane, distance);
     let plane = facing_the_viewer(plane, &cloud.viewpoints, &rest.points);
     (rest, Some(plane))
 }
