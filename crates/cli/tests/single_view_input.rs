@@ -170,3 +170,89 @@ fn a_standing_mug_seen_once_is_mirrored_upright_and_gives_grasps() {
     let grasps = v["grasps"].as_array().unwrap();
     assert!(grasps.len() >= 5, "{} grasps", grasps.len());
 }
+
+/// An 8-bit greyscale PNG (an object mask) of `w` × `h` pixels.
+fn mask_png(dir: &Path, name: &str, w: u32, h: u32, value: u8) -> PathBuf {
+    let path = dir.join(name);
+    let f = std::fs::File::create(&path).unwrap();
+    let mut e = png::Encoder::new(std::io::BufWriter::new(f), w, h);
+    e.set_color(png::ColorType::Grayscale);
+    e.set_depth(png::BitDepth::Eight);
+    let data = vec![value; (w * h) as usize];
+    e.write_header().unwrap().write_image_data(&data).unwrap();
+    path
+}
+
+#[test]
+fn a_mask_of_another_size_than_its_depth_image_is_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let d = write(t.path(), "d.npy", &npy("(48, 64)", &[0.5; 48 * 64]));
+    let k = write(t.path(), "K.txt", K);
+    let m = mask_png(t.path(), "colour_size.png", 128, 96, 255);
+    let out = t.path().join("g.json");
+    let args = [
+        "detect",
+        d.to_str().unwrap(),
+        "--intrinsics",
+        k.to_str().unwrap(),
+        "--mask",
+        m.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    refused(&args, "colour_size.png");
+    refused(
+        &args,
+        "mask is 128 × 96 pixels but the depth image is 64 × 48",
+    );
+    assert!(!out.exists(), "partial output");
+}
+
+#[test]
+fn a_mask_belongs_to_one_depth_image() {
+    let t = tempfile::tempdir().unwrap();
+    let d = write(t.path(), "d.npy", &npy("(48, 64)", &[0.5; 48 * 64]));
+    let k = write(t.path(), "K.txt", K);
+    let m = mask_png(t.path(), "m.png", 64, 48, 255);
+    let s = |p: &PathBuf| p.to_str().unwrap().to_string();
+    let (d, k, m) = (s(&d), s(&k), s(&m));
+    refused(
+        &["detect", &d, &d, "--intrinsics", &k, "--mask", &m],
+        "--mask belongs to one depth image (with --intrinsics); the run has 2 inputs",
+    );
+    let cloud = write(t.path(), "c.npy", &npy("(3, 3)", &[0.0; 9]));
+    refused(
+        &["detect", cloud.to_str().unwrap(), "--mask", &m],
+        "and no --intrinsics",
+    );
+}
+
+#[ignore = "needs ../shared/data beside the checkout; CI runs it (cargo test -- --include-ignored)"]
+#[test]
+fn a_heap_in_a_bin_seen_with_its_mask_gives_grasps_on_the_masked_objects_only() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/scenes/gqcnn_phoxi_clutter"
+    );
+    let v = detect_json(&[
+        &format!("{scene}/depth_0.npy"),
+        "--intrinsics",
+        &format!("{scene}/phoxi.intr"),
+        "--mask",
+        &format!("{scene}/segmask_0.png"),
+        "--remove-plane-mm",
+        "5",
+    ]);
+    let clusters = v["single_view"]["clusters"].as_array().unwrap();
+    let label = |k: usize| clusters[k]["mask_label"].as_u64().unwrap();
+    assert!(clusters.iter().any(|c| c["mask_label"] == 0));
+    for c in clusters.iter().filter(|c| c["mask_label"] == 0) {
+        assert!(c["completion"].is_null(), "background completed: {c}");
+    }
+    let grasps = v["grasps"].as_array().unwrap();
+    assert!(grasps.len() >= 5, "{} grasps", grasps.len());
+    for g in grasps {
+        let k = g["cluster"].as_u64().unwrap() as usize;
+        assert_eq!(label(k), 255, "grasp on cluster {k}, not on the mask");
+    }
+}

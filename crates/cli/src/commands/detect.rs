@@ -77,6 +77,11 @@ pub struct Args {
     /// --frame).
     #[arg(long = "extrinsic")]
     pub extrinsics: Vec<PathBuf>,
+    /// The depth image's object mask: a PNG of its size, 8- or 16-bit greyscale, 0 = background,
+    /// any other value one object (GQ-CNN's segmask, a label image). Contacts go to the objects
+    /// only; the background stays an obstacle. One depth image input only.
+    #[arg(long)]
+    pub mask: Option<PathBuf>,
     /// Name of the output frame written into the JSON.
     #[arg(long, default_value = "input")]
     pub frame: String,
@@ -342,6 +347,7 @@ fn print_table(d: &Detection) {
         );
         for c in &sv.clusters {
             let what = match &c.completion {
+                None if !c.is_target() => "background of the mask: an obstacle only".to_string(),
                 None => "not completed (--no-completion)".to_string(),
                 Some(cc) if cc.completed => {
                     let mirror = match cc.plane.filter(|_| cc.mirrored) {
@@ -359,8 +365,12 @@ fn print_table(d: &Detection) {
                 }
                 Some(cc) => format!("not completed: {}", cc.why_not.as_deref().unwrap_or("")),
             };
+            let label = c
+                .mask_label
+                .filter(|&l| l != 0)
+                .map_or(String::new(), |l| format!(" (mask label {l})"));
             println!(
-                "  object {}: {} observed points, {what}",
+                "  object {}{label}: {} observed points, {what}",
                 c.id, c.observed_points
             );
         }
@@ -430,9 +440,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let scorer = a
         .scorer
         .build(PatchSpec::default(), GraspConstraints::default())?;
+    let mask = match &a.mask {
+        Some(m) if !a.stereo.is_empty() => anyhow::bail!(
+            "--mask belongs to one depth image; it cannot go with --stereo ({})",
+            m.display()
+        ),
+        Some(m) => Some(input_set(&a)?.load_mask(m)?),
+        None => None,
+    };
     let cloud = load_inputs(&a)?;
     let d = opts
-        .run(cloud, &gripper, scorer.as_ref())
+        .run_masked(cloud, mask, &gripper, scorer.as_ref())
         .with_context(|| format!("detection on {}", input_names(&a).join(", ")))?;
     print_table(&d);
     if d.grasps.is_empty() {

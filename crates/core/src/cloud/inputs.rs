@@ -1,12 +1,13 @@
 //! Assembling the one cloud `detect` runs on from several inputs: point clouds, meshes (sampled)
 //! and depth images (with intrinsics), each moved by its sensor → target extrinsic when given, in
 //! the units asked for, fused into one frame (the first input's, or the extrinsics' target).
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use super::io::{
-    apply_extrinsic, fuse, load_cloud, load_depth, load_extrinsic, load_intrinsics, LoadOptions,
-    Units,
+    apply_extrinsic, depth_image_size, fuse, load_cloud, load_depth, load_extrinsic,
+    load_intrinsics, LoadOptions, Units,
 };
+use super::object_mask::ObjectMask;
 use super::PointCloud;
 use crate::error::{CoreError, Result};
 
@@ -71,6 +72,40 @@ impl InputSet {
             clouds.push(c);
         }
         Ok((fuse(clouds), warnings))
+    }
+
+    /// The object mask `path` of the one depth image these inputs are (see [`ObjectMask`]), in
+    /// the frame [`InputSet::load`] puts the cloud in. Errors unless there is exactly one input
+    /// and it is a depth image (with intrinsics), or when the mask does not fit it.
+    pub fn load_mask(&self, path: &Path) -> Result<ObjectMask> {
+        let is_depth = |p: &PathBuf| {
+            let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
+            ["png", "npy"].contains(&ext.to_ascii_lowercase().as_str())
+        };
+        let (Some(k), [depth]) = (&self.intrinsics, self.paths.as_slice()) else {
+            return Err(CoreError::InputSet(format!(
+                "--mask belongs to one depth image (with --intrinsics); the run has {} inputs{}",
+                self.paths.len(),
+                if self.intrinsics.is_none() {
+                    " and no --intrinsics"
+                } else {
+                    ""
+                }
+            )));
+        };
+        if !is_depth(depth) {
+            return Err(CoreError::InputSet(format!(
+                "--mask belongs to a depth image (.png or .npy with --intrinsics), not to {}",
+                depth.display()
+            )));
+        }
+        let extrinsic = self.extrinsics.first().map(load_extrinsic).transpose()?;
+        ObjectMask::load(
+            path,
+            depth_image_size(depth)?,
+            load_intrinsics(k)?,
+            extrinsic,
+        )
     }
 }
 

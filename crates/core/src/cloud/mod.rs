@@ -17,6 +17,7 @@ pub mod grid;
 pub mod index;
 pub mod inputs;
 pub mod io;
+pub mod object_mask;
 pub mod preprocess;
 pub mod segmentation;
 pub mod view_depth;

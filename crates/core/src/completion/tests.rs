@@ -64,7 +64,7 @@ fn the_hidden_faces_of_a_box_are_hypothesised_on_the_box_with_outward_normals() 
     let pre = preprocess();
     let c = pre.geometry_keeping_plane(view());
     let v = c.viewpoints[0];
-    let (done, sv) = prepare(c, v, false, &pre, true, 0).unwrap();
+    let (done, sv) = prepare(c, v, false, &pre, true, 0, None).unwrap();
     assert_eq!(sv.summary.clusters.len(), 1);
     let cc = sv.summary.clusters[0].completion.as_ref().unwrap();
     assert!(cc.completed, "{:?}", cc.why_not);
@@ -400,7 +400,7 @@ fn the_faces_a_box_shows_edge_on_are_hypothesised_from_its_silhouette() {
     let pre = preprocess();
     let c = pre.geometry_keeping_plane(cloud);
     let v = c.viewpoints[0];
-    let (done, sv) = prepare(c, v, false, &pre, true, 0).unwrap();
+    let (done, sv) = prepare(c, v, false, &pre, true, 0, None).unwrap();
     let cc = sv.summary.clusters[0].completion.as_ref().unwrap();
     assert!(cc.completed && cc.wall_points > 0, "{cc:?}");
     let normals = done.normals.as_ref().unwrap();
@@ -509,7 +509,7 @@ fn a_bar_lying_under_a_camera_looking_down_gets_its_sides_down_to_the_table() {
     let pre = preprocess();
     let c = pre.geometry_keeping_plane(cloud.clone());
     let v = c.viewpoints[0];
-    let (_, sv) = prepare(c, v, false, &pre, true, 0).unwrap();
+    let (_, sv) = prepare(c, v, false, &pre, true, 0, None).unwrap();
     assert!(sv.summary.support_credible);
     let cc = sv.summary.clusters[0].completion.as_ref().unwrap();
     assert!(cc.support_wall_points > 300, "{cc:?}");

@@ -8,10 +8,12 @@ use super::pipeline::{detect, DetectConfig, Detection, Preprocess};
 use super::ranking::Ranking;
 use super::sampling::Sampling;
 use super::views::Views;
+use crate::cloud::object_mask::ObjectMask;
 use crate::cloud::PointCloud;
 use crate::geometry::norm;
 use crate::scorer::PairScorer;
 use crate::{CoreError, Result};
+use std::sync::Arc;
 
 /// Bounds on the contact samples: a pair needs two; all-samples pairing scores every ordered pair.
 pub const SAMPLES_RANGE: (usize, usize) = (2, 2_000);
@@ -179,7 +181,22 @@ impl DetectOptions {
         gripper: &Gripper,
         scorer: &dyn PairScorer,
     ) -> Result<Detection> {
-        let cfg = self.config()?;
+        self.run_masked(cloud, None, gripper, scorer)
+    }
+
+    /// [`DetectOptions::run`] on a depth image's cloud with its object mask, if any: contacts
+    /// on the mask's objects only ([`ObjectMask`]).
+    pub fn run_masked(
+        &self,
+        cloud: PointCloud,
+        mask: Option<ObjectMask>,
+        gripper: &Gripper,
+        scorer: &dyn PairScorer,
+    ) -> Result<Detection> {
+        let cfg = DetectConfig {
+            mask: mask.map(Arc::new),
+            ..self.config()?
+        };
         detect(cloud, &scorer.patch_spec(), gripper, scorer, &cfg)
     }
 }

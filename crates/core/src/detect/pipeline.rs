@@ -10,6 +10,7 @@ use super::ranking::{rank, Ranking};
 use super::sampling::{sample_centres, Sampling};
 use super::views::{self, Mode, SingleView, SingleViewSummary, Views};
 use crate::cloud::index::CloudIndex;
+use crate::cloud::object_mask::ObjectMask;
 use crate::cloud::preprocess::{
     crop_box, estimate_normals, estimate_normals_at, remove_given_plane, remove_plane_ransac,
     remove_statistical_outliers, remove_support_seen_from, remove_support_under, signed_distance,
@@ -23,6 +24,7 @@ use crate::{CoreError, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::{BTreeMap, HashSet};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Candidates whose poses are searched in parallel at a time: a few per core, so little is
@@ -167,6 +169,8 @@ pub struct DetectConfig {
     pub views: Views,
     /// On the single-view path: hypothesise the hidden side (else observed surface only).
     pub completion: bool,
+    /// The depth image's object mask (single views only): contacts on its objects only.
+    pub mask: Option<Arc<ObjectMask>>,
 }
 
 impl Default for DetectConfig {
@@ -187,6 +191,7 @@ impl Default for DetectConfig {
             ranking: Ranking::default(),
             views: Views::Auto,
             completion: true,
+            mask: None,
         }
     }
 }
@@ -329,6 +334,13 @@ pub fn detect(
     let had_normals = cloud.normals.is_some();
     let mode = cfg.views.resolve(&cloud)?;
     let (c, single) = match mode {
+        Mode::Multi if cfg.mask.is_some() => {
+            return Err(CoreError::Config(
+                "an object mask belongs to one depth image: it needs the single-view path \
+                 (--views auto or single)"
+                    .into(),
+            ))
+        }
         Mode::Multi => {
             stats.views = "multi";
             let c = cfg.preprocess.geometry(cloud, cfg.seed);
@@ -346,6 +358,7 @@ pub fn detect(
                 &cfg.preprocess,
                 cfg.completion,
                 cfg.seed,
+                cfg.mask.as_deref(),
             )?;
             stats.clusters = sv.summary.clusters.len();
             stats.hypothesised_points = sv.hypothesised.iter().filter(|&&h| h).count();

@@ -7,7 +7,9 @@
 //! 1. rebuilds the sensor's range image from the cloud before the table is removed (the table and
 //!    background are observed free space too, [`RangeImage`]);
 //! 2. removes the table (`--remove-plane-mm`), keeping its plane as an obstacle;
-//! 3. splits the rest into objects by Euclidean clustering ([`euclidean_clusters`]);
+//! 3. splits the rest into objects by Euclidean clustering ([`euclidean_clusters`]), within each
+//!    label of the object mask when one is given (`--mask`, [`ObjectMask`]: the background stays
+//!    an obstacle but takes no contact and is not completed);
 //! 4. estimates outward normals toward the camera, and completes each object's hidden side by the
 //!    mirror symmetry the view supports best ([`complete_cluster`]), the hypothesised points
 //!    carrying the mirrored outward normals and a flag; where no plane agrees with the view, on
@@ -17,6 +19,7 @@
 //! The rest of the pipeline then runs on the completed cloud, as on a two-sided one; pairs stay
 //! within one object, and each grasp says which of its contacts were observed.
 use super::pipeline::Preprocess;
+use crate::cloud::object_mask::ObjectMask;
 use crate::cloud::preprocess::{
     behind_share, estimate_normals, signed_distance, subset, MAX_BEHIND_SUPPORT,
 };
@@ -26,6 +29,7 @@ use crate::completion::{complete_cluster, ClusterCompletion, RangeImage, Scene};
 use crate::geometry::{norm, sub, P3};
 use crate::{CoreError, Result};
 use serde::Serialize;
+use std::collections::BTreeMap;
 
 /// Which path `detect` takes (`--views`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -90,7 +94,17 @@ pub struct ClusterSummary {
     /// [`FRAME_MARGIN_PX`]): the whole object is in the image (see [`SingleView::in_view`]).
     /// True when the frame's edge is unknown.
     pub in_view: bool,
+    /// With an object mask: the label of the object's pixels (0: background, an obstacle only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mask_label: Option<u16>,
     pub completion: Option<ClusterCompletion>,
+}
+
+impl ClusterSummary {
+    /// The object may take contacts: not the mask's background.
+    pub fn is_target(&self) -> bool {
+        self.mask_label != Some(0)
+    }
 }
 
 /// How close (range-image pixels, about 1.5 sensor pixels each) an object's observed points may
@@ -134,18 +148,25 @@ pub struct SingleView {
 }
 
 impl SingleView {
-    /// The points contacts are sampled on: those of the objects wholly in view, when there is
-    /// one (`None`: every point). Contacts are spread by surface area, so in a cluttered frame
-    /// the bin's walls and whatever else the frame cuts took most of them (GQ-CNN's Primesense
-    /// image: 9 of 200 on the flashlight, the one object in view); those surfaces stay obstacles.
+    /// The points contacts are sampled on (`None`: every point): those of the objects on the
+    /// mask, if one was given, and of those the ones wholly in view, when there is one.
+    /// Contacts are spread by surface area, so in a cluttered frame the bin's walls and whatever
+    /// else the frame cuts took most of them (GQ-CNN's Primesense image: 9 of 200 on the
+    /// flashlight, the one object in view); those surfaces stay obstacles.
     pub fn in_view(&self) -> Option<Vec<usize>> {
-        let whole: Vec<bool> = self.summary.clusters.iter().map(|c| c.in_view).collect();
-        if whole.iter().all(|&w| w) || !whole.iter().any(|&w| w) {
+        let clusters = &self.summary.clusters;
+        let target: Vec<bool> = clusters.iter().map(ClusterSummary::is_target).collect();
+        let whole: Vec<bool> = clusters
+            .iter()
+            .map(|c| c.in_view && c.is_target())
+            .collect();
+        let pick = if whole.contains(&true) { whole } else { target };
+        if !pick.contains(&false) {
             return None;
         }
         Some(
             (0..self.cluster.len())
-                .filter(|&i| whole[self.cluster[i] as usize])
+                .filter(|&i| pick[self.cluster[i] as usize])
                 .collect(),
         )
     }
@@ -154,8 +175,9 @@ impl SingleView {
 pub const HYPOTHESIS: &str = "mirror symmetry: each object's observed surface mirrored across the plane (perpendicular to the table when one is found, else within 60° of the view ray) that puts the most mirrored points behind the observed surface and the fewest in observed free space, outside the object's outline or under the table; hypothesised points carry the mirrored outward normals; the faces seen edge-on are added behind the object's contour, with the contour's outward direction as normal; when no plane agrees with the view and the table is credible, the object's sides are added below its contour down to the table (it rests there), ending where they meet its observed surface";
 
 /// Steps 1–4 of the module doc on `c` (cropped, down-sampled, outliers removed; table not yet
-/// removed). Returns the prepared cloud (observed points of every cluster, then the
-/// hypothesised ones; normals everywhere; the one viewpoint) and what was done.
+/// removed), with the depth image's object mask if there is one. Returns the prepared cloud
+/// (observed points of every cluster, then the hypothesised ones; normals everywhere; the one
+/// viewpoint) and what was done.
 pub fn prepare(
     c: PointCloud,
     viewpoint: P3,
@@ -163,6 +185,7 @@ pub fn prepare(
     pre: &Preprocess,
     complete: bool,
     seed: u64,
+    mask: Option<&ObjectMask>,
 ) -> Result<(PointCloud, SingleView)> {
     let mut image = RangeImage::new(&c.points, viewpoint).ok_or_else(|| {
         CoreError::Input("0 grasps: no point of the view lies in front of its viewpoint".into())
@@ -187,13 +210,20 @@ pub fn prepare(
         }
         None => c,
     };
-    let clusters = euclidean_clusters(&c.points, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS);
+    let (clusters, labels) = objects(&c.points, mask);
     if clusters.is_empty() {
         return Err(CoreError::Input(format!(
             "0 grasps: {} points are left{}, and no object of {MIN_CLUSTER_POINTS} points or more (points closer than {:.0} mm joined) is among them",
             c.points.len(),
             if support.is_some() { " after the table was removed" } else { "" },
             CLUSTER_TOLERANCE * 1e3
+        )));
+    }
+    if let Some(m) = mask.filter(|_| !labels.iter().any(|l| l.is_some_and(|l| l != 0))) {
+        return Err(CoreError::Input(format!(
+            "0 grasps: no object of {MIN_CLUSTER_POINTS} points or more lies on the mask's {} object pixels{}",
+            m.object_pixels(),
+            if support.is_some() { " once the table was removed" } else { "" },
         )));
     }
     let had_normals = c.normals.is_some();
@@ -243,7 +273,7 @@ pub fn prepare(
     for (k, members) in clusters.iter().enumerate() {
         let range = start..start + members.len();
         start += members.len();
-        let completion = complete.then(|| {
+        let completion = (complete && labels[k] != Some(0)).then(|| {
             complete_cluster(
                 &obs.points[range.clone()],
                 &normals[range.clone()],
@@ -262,6 +292,7 @@ pub fn prepare(
             id: k,
             observed_points: members.len(),
             in_view,
+            mask_label: labels[k],
             completion,
         });
     }
@@ -294,6 +325,31 @@ pub fn prepare(
             summary,
         },
     ))
+}
+
+/// The objects among `points`: Euclidean clusters, each with its mask label. With a mask the
+/// points are clustered per label, so touching objects of different labels stay apart, and the
+/// background's clusters (label 0) come after the objects'.
+fn objects(points: &[P3], mask: Option<&ObjectMask>) -> (Vec<Vec<usize>>, Vec<Option<u16>>) {
+    let Some(mask) = mask else {
+        let clusters = euclidean_clusters(points, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS);
+        let labels = vec![None; clusters.len()];
+        return (clusters, labels);
+    };
+    let mut by_label: BTreeMap<u16, Vec<usize>> = BTreeMap::new();
+    for (i, p) in points.iter().enumerate() {
+        by_label.entry(mask.label_at(*p)).or_default().push(i);
+    }
+    // Label 0 sorts first; it is moved last.
+    let mut found: Vec<(u16, Vec<usize>)> = Vec::new();
+    for (label, members) in by_label {
+        let own: Vec<P3> = members.iter().map(|&i| points[i]).collect();
+        for c in euclidean_clusters(&own, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS) {
+            found.push((label, c.into_iter().map(|k| members[k]).collect()));
+        }
+    }
+    found.sort_by_key(|(label, _)| *label == 0);
+    found.into_iter().map(|(label, c)| (c, Some(label))).unzip()
 }
 
 #[cfg(test)]
@@ -353,7 +409,7 @@ mod tests {
             remove_plane: Some(0.005),
             ..Preprocess::default()
         };
-        let (c, sv) = prepare(scene(true), [0.0, 0.0, 0.5], false, &pre, true, 0).unwrap();
+        let (c, sv) = prepare(scene(true), [0.0, 0.0, 0.5], false, &pre, true, 0, None).unwrap();
         let whole: Vec<bool> = sv.summary.clusters.iter().map(|k| k.in_view).collect();
         assert_eq!(whole.len(), 2, "{whole:?}");
         assert_eq!(whole.iter().filter(|&&w| w).count(), 1, "{whole:?}");
@@ -368,9 +424,134 @@ mod tests {
                 "{p:?} is not on the cube"
             );
         }
-        let (_, alone) = prepare(scene(false), [0.0, 0.0, 0.5], false, &pre, true, 0).unwrap();
+        let (_, alone) =
+            prepare(scene(false), [0.0, 0.0, 0.5], false, &pre, true, 0, None).unwrap();
         assert_eq!(alone.summary.clusters.len(), 1);
         assert!(alone.summary.clusters[0].in_view && alone.in_view().is_none());
+    }
+
+    /// Two 40 × 40 × 15 mm blocks side by side on a table, touching, seen from 0.5 m above: one
+    /// Euclidean cluster without a mask. A mask labelling the left block 3 and the right one 0
+    /// puts every contact on the left block and completes it only; the right block stays in the
+    /// cloud as background. Labelling them 1 and 2 keeps them two objects.
+    #[test]
+    fn a_mask_splits_touching_objects_and_keeps_contacts_off_its_background() {
+        use crate::camera::{extrinsics_from_matrix, Intrinsics};
+        let left = |x: f32, y: f32| (-0.04..=0.0).contains(&x) && y.abs() <= 0.02;
+        let right = |x: f32, y: f32| (0.0..=0.04).contains(&x) && y.abs() <= 0.02;
+        let points: Vec<P3> = (-100..=100)
+            .flat_map(|i| (-100..=100).map(move |j| (i as f32 * 0.002, j as f32 * 0.002)))
+            .map(|(x, y)| {
+                [
+                    x,
+                    y,
+                    if left(x, y) || right(x, y) {
+                        0.015
+                    } else {
+                        0.0
+                    },
+                ]
+            })
+            .collect();
+        let viewpoint = [0.0, 0.0, 0.5];
+        let cloud = || PointCloud {
+            points: points.clone(),
+            normals: None,
+            viewpoints: vec![viewpoint],
+        };
+        // The camera at the viewpoint looking down: x right, y and z flipped (camera → world).
+        let camera_to_world = extrinsics_from_matrix(&[
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, -1.0, 0.0, 0.0],
+            [0.0, 0.0, -1.0, 0.5],
+            [0.0, 0.0, 0.0, 1.0],
+        ])
+        .unwrap();
+        let k = Intrinsics::new(400.0, 400.0, 200.0, 200.0);
+        let mask = |label: &dyn Fn(f32, f32) -> u16| {
+            let mut labels = vec![0u16; 400 * 400];
+            for v in 0..400 {
+                for u in 0..400 {
+                    let p = crate::camera::transform(
+                        &camera_to_world,
+                        k.backproject(u as f32, v as f32, 0.485),
+                    );
+                    labels[v * 400 + u] = label(p[0], p[1]);
+                }
+            }
+            ObjectMask {
+                width: 400,
+                height: 400,
+                labels,
+                intrinsics: k,
+                to_camera: camera_to_world.inverse(),
+            }
+        };
+        let pre = Preprocess {
+            remove_plane: Some(0.005),
+            ..Preprocess::default()
+        };
+        let (_, plain) = prepare(cloud(), viewpoint, false, &pre, true, 0, None).unwrap();
+        assert_eq!(
+            plain.summary.clusters.len(),
+            1,
+            "touching blocks are one cluster"
+        );
+
+        let only_left = mask(&|x, y| if left(x, y) { 3 } else { 0 });
+        let (c, sv) = prepare(cloud(), viewpoint, false, &pre, true, 0, Some(&only_left)).unwrap();
+        let labels: Vec<Option<u16>> = sv.summary.clusters.iter().map(|k| k.mask_label).collect();
+        assert_eq!(labels, vec![Some(3), Some(0)]);
+        assert!(sv.summary.clusters[0].completion.is_some());
+        assert!(
+            sv.summary.clusters[1].completion.is_none(),
+            "background is not completed"
+        );
+        let keep = sv.in_view().expect("contacts on the labelled block only");
+        assert!(!keep.is_empty());
+        for &i in &keep {
+            let p = c.points[i];
+            assert!(p[0] <= 0.002, "{p:?} is not on the left block");
+        }
+        let on_right = (0..c.points.len())
+            .filter(|&i| !sv.hypothesised[i] && right(c.points[i][0], c.points[i][1]))
+            .count();
+        assert!(
+            on_right > 300,
+            "the right block stays an obstacle ({on_right} points)"
+        );
+
+        let both = mask(&|x, y| {
+            if left(x, y) {
+                1
+            } else if right(x, y) {
+                2
+            } else {
+                0
+            }
+        });
+        let (_, sv) = prepare(cloud(), viewpoint, false, &pre, true, 0, Some(&both)).unwrap();
+        let labels: Vec<Option<u16>> = sv.summary.clusters.iter().map(|k| k.mask_label).collect();
+        assert_eq!(labels, vec![Some(1), Some(2)]);
+        assert!(sv.in_view().is_none(), "every object may take contacts");
+
+        let nothing_left = mask(&|x, _| if x > 0.3 { 9 } else { 0 });
+        let e = prepare(
+            cloud(),
+            viewpoint,
+            false,
+            &pre,
+            true,
+            0,
+            Some(&nothing_left),
+        )
+        .err()
+        .expect("no object on the mask")
+        .to_string();
+        assert!(
+            e.contains("0 grasps: no object") && e.contains("mask"),
+            "{e}"
+        );
     }
 
     #[test]

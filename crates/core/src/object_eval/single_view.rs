@@ -141,7 +141,15 @@ pub fn single_view_grasps(
             };
             let c = cfg.preprocess.geometry_keeping_plane(cloud.clone());
             let complete = matches!(method, SingleMethod::AntipodalCompleted);
-            let (c, sv) = prepare(c, viewpoint, assumed, &cfg.preprocess, complete, cfg.seed)?;
+            let (c, sv) = prepare(
+                c,
+                viewpoint,
+                assumed,
+                &cfg.preprocess,
+                complete,
+                cfg.seed,
+                None,
+            )?;
             let support = sv.summary.support_plane;
             let accept = |p: &crate::detect::pose::GraspPose, index: &_| {
                 Obstacles {

@@ -75,7 +75,18 @@ pub fn depth_to_cloud(
 /// millimetres (0 = no reading), or a float `.npy` in metres of shape `H×W` or `H×W×1`.
 pub fn load_depth(path: impl AsRef<Path>, k: Intrinsics) -> Result<PointCloud> {
     let path = path.as_ref();
-    let (w, h, depth) = match extension(path).as_str() {
+    let (w, h, depth) = read_depth(path)?;
+    depth_to_cloud(&depth, w, h, k).map_err(|e| e.in_file(path))
+}
+
+/// The `(width, height)` of a depth image file (see [`load_depth`]).
+pub fn depth_image_size(path: impl AsRef<Path>) -> Result<(usize, usize)> {
+    read_depth(path.as_ref()).map(|(w, h, _)| (w, h))
+}
+
+/// A depth image file as `(width, height, row-major metres)`.
+fn read_depth(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
+    Ok(match extension(path).as_str() {
         "png" => read_depth_png(path)?,
         "npy" => {
             let (shape, values) = super::npy::read_npy_f32(path)?;
@@ -95,8 +106,7 @@ pub fn load_depth(path: impl AsRef<Path>, k: Intrinsics) -> Result<PointCloud> {
                 format!("unsupported depth image extension '{other}': need .png or .npy"),
             ))
         }
-    };
-    depth_to_cloud(&depth, w, h, k).map_err(|e| e.in_file(path))
+    })
 }
 
 fn read_depth_png(path: &Path) -> Result<(usize, usize, Vec<f32>)> {

@@ -38,7 +38,8 @@ pub mod ply;
 
 pub use crate::camera::{Extrinsics, Intrinsics};
 pub use depth::{
-    depth_to_cloud, load_depth, load_extrinsic, load_intrinsics, parse_intrinsics, parse_matrix,
+    depth_image_size, depth_to_cloud, load_depth, load_extrinsic, load_intrinsics,
+    parse_intrinsics, parse_matrix,
 };
 pub use mesh::{load_obj, load_stl, sample_mesh};
 pub(crate) use npy::check_npy_header_length;
