@@ -16,3 +16,8 @@ run pcl_stereo_mug $D/pcl_table_scene_mug_stereo/table_scene_mug_stereo_textured
 # world frame, whose up (+z) a calibrated mount gives.
 run gqcnn_primesense_world $D/gqcnn_primesense_single_object/depth_0.npy --intrinsics $D/gqcnn_primesense_single_object/primesense.intr --extrinsic $D/gqcnn_primesense_single_object/primesense.tf --frame world --up 0,0,1 --remove-plane-mm 5
 run gqcnn_phoxi_clutter_world $D/gqcnn_phoxi_clutter/depth_0.npy --intrinsics $D/gqcnn_phoxi_clutter/phoxi.intr --extrinsic $D/gqcnn_phoxi_clutter/phoxi_to_world.tf --frame world --up 0,0,1 --remove-plane-mm 5
+# The two gqcnn images again with the object mask that comes with them (segmask_0.png): contacts on
+# the masked objects only, the rest of the scene an obstacle.
+run gqcnn_primesense_mask $D/gqcnn_primesense_single_object/depth_0.npy --intrinsics $D/gqcnn_primesense_single_object/primesense.intr --mask $D/gqcnn_primesense_single_object/segmask_0.png --remove-plane-mm 5
+run gqcnn_phoxi_clutter_mask $D/gqcnn_phoxi_clutter/depth_0.npy --intrinsics $D/gqcnn_phoxi_clutter/phoxi.intr --mask $D/gqcnn_phoxi_clutter/segmask_0.png --remove-plane-mm 5
+run gqcnn_phoxi_clutter_world_mask $D/gqcnn_phoxi_clutter/depth_0.npy --intrinsics $D/gqcnn_phoxi_clutter/phoxi.intr --extrinsic $D/gqcnn_phoxi_clutter/phoxi_to_world.tf --frame world --up 0,0,1 --mask $D/gqcnn_phoxi_clutter/segmask_0.png --remove-plane-mm 5
