@@ -130,6 +130,9 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
            crop: Optional[Sequence[float]] = None, remove_plane_mm: Optional[float] = None,
            support_plane: Optional[Sequence[float]] = None,
            up: Optional[Sequence[float]] = None,
+           mask: Optional[np.ndarray] = None,
+           intrinsics: Union[str, os.PathLike, np.ndarray, Sequence[Sequence[float]], None] = None,
+           extrinsic: Union[str, os.PathLike, np.ndarray, Sequence[Sequence[float]], None] = None,
            frame: str = "input") -> Grasps:
     """Ranked, collision-checked grasps on a cloud, as ``rcvgrasp detect`` finds them.
 
@@ -144,7 +147,12 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
     y1, z1 in metres), ``remove_plane_mm`` and ``support_plane`` (a, b, c, d of the known table
     plane a x + b y + c z + d = 0 in metres, used instead of finding it) or ``up`` (x, y, z: the
     direction against gravity, from an IMU or the camera mount: the table is then found among
-    horizontal planes only, or put under the scene when none is seen). Raises ``ValueError`` for a bad array (shape,
+    horizontal planes only, or put under the scene when none is seen). ``mask``: the object
+    mask of the one depth image the cloud came from (``--mask``): an ``(H,W)`` integer or bool
+    array, 0 = background, another value per object; contacts go to its objects only, the rest
+    stays an obstacle. It needs ``intrinsics`` (the camera's 3×3 K, or its file as
+    :func:`load` reads it) and, when the cloud was moved by one, the same ``extrinsic``
+    (camera → cloud frame, 4×4 or its file). Raises ``ValueError`` for a bad array (shape,
     dtype, NaN/inf, empty) or option, ``OSError`` for an unreadable gripper or weights file.
     """
     points, normals, viewpoints, name = _cloud_parts(points, normals)
@@ -168,6 +176,7 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
         up = [float(x) for x in up]
         if len(up) != 3:
             raise ValueError(f"up needs 3 numbers (x, y, z), got {len(up)}")
+    camera = _mask_camera(mask, intrinsics, extrinsic)
     doc, rows = _native.detect(
         pts, nrm, vps, _gripper(gripper), scorer=scorer, model=model,
         weights=None if weights is None else os.fspath(weights), samples=samples, seed=seed,
@@ -175,5 +184,40 @@ def detect(points: Any, normals: Optional[np.ndarray] = None,
         patch_mode=patch_mode, all_pairs=all_pairs, voxel_mm=voxel_mm,
         keep_outliers=keep_outliers, crop=crop, remove_plane_mm=remove_plane_mm,
         support_plane=support_plane, up=up, frame=frame,
-        inputs=[name if isinstance(name, str) else "<array>"])
+        inputs=[name if isinstance(name, str) else "<array>"], **camera)
     return Grasps._from_native(doc, rows)
+
+
+def _mask_camera(mask: Any, intrinsics: Any, extrinsic: Any) -> Dict[str, Any]:
+    """The native ``detect``'s mask keywords: the labels as uint16 bytes with their shape, and
+    the camera as files or matrices."""
+    if mask is None:
+        if intrinsics is not None or extrinsic is not None:
+            raise ValueError("intrinsics and extrinsic belong to a mask: give mask= too")
+        return {}
+    m = np.asarray(mask)
+    if m.ndim == 3 and m.shape[2] == 1:
+        m = m[:, :, 0]
+    if m.ndim != 2:
+        raise ValueError(f"mask must have shape (H, W), got {m.shape}")
+    if not (m.dtype == bool or np.issubdtype(m.dtype, np.integer)):
+        raise ValueError(f"mask must be an integer or bool array, got dtype {m.dtype}")
+    if m.size and (m.min() < 0 or m.max() > 65535):
+        raise ValueError("mask labels must be in 0..=65535")
+    if intrinsics is None:
+        raise ValueError("mask needs intrinsics: the depth camera's K (a 3×3 array or its file)")
+    out: Dict[str, Any] = {
+        "mask": np.ascontiguousarray(m, dtype=np.uint16).tobytes(),
+        "mask_shape": m.shape,
+    }
+    for key, value, shape in (("intrinsics", intrinsics, (3, 3)), ("extrinsic", extrinsic, (4, 4))):
+        if value is None:
+            continue
+        if isinstance(value, (str, os.PathLike)):
+            out[key + "_file"] = os.fspath(value)
+            continue
+        a = np.asarray(value, dtype=np.float64)
+        if a.shape != shape:
+            raise ValueError(f"{key} must be a {shape[0]}×{shape[1]} matrix, got shape {a.shape}")
+        out[key] = a.tolist()
+    return out

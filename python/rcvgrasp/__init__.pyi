@@ -82,4 +82,9 @@ def detect(points: Any, normals: Optional[_Array] = None,
            patch_mode: str = "extent", all_pairs: bool = False, voxel_mm: float = 1.0,
            keep_outliers: bool = False, crop: Optional[Sequence[float]] = None,
            remove_plane_mm: Optional[float] = None,
-           support_plane: Optional[Sequence[float]] = None, frame: str = "input") -> Grasps: ...
+           support_plane: Optional[Sequence[float]] = None,
+           up: Optional[Sequence[float]] = None,
+           mask: Optional[npt.NDArray[Any]] = None,
+           intrinsics: Union[_Path, _Array, Sequence[Sequence[float]], None] = None,
+           extrinsic: Union[_Path, _Array, Sequence[Sequence[float]], None] = None,
+           frame: str = "input") -> Grasps: ...

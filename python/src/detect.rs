@@ -1,10 +1,13 @@
 //! `rcvgrasp.detect`: arrays in, the `detect --out` JSON and the GraspGroup rows out, through the
-//! library's one detection call ([`DetectOptions::run`]) with the GIL released.
+//! library's one detection call ([`DetectOptions::run_masked`]) with the GIL released.
 use crate::arrays;
 use crate::errors;
 use crate::gripper::PyGripper;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
+use rcvgrasp_core::camera::{extrinsics_from_matrix, Intrinsics};
+use rcvgrasp_core::cloud::io::{load_extrinsic, load_intrinsics};
+use rcvgrasp_core::cloud::object_mask::ObjectMask;
 use rcvgrasp_core::cloud::PointCloud;
 use rcvgrasp_core::detect::options::{parse, DetectOptions};
 use rcvgrasp_core::detect::output::{graspgroup_rows, GraspReport};
@@ -69,7 +72,7 @@ impl Scorer {
 /// Runs detection; returns the JSON document (`detect --out`'s schema) and the `K×17`
 /// GraspGroup rows as float32 bytes.
 #[pyfunction]
-#[pyo3(signature = (points, normals, viewpoints, gripper, *, scorer, model, weights, samples, seed, threshold, top, pairing, ranking, sampling, patch_mode, all_pairs, voxel_mm, keep_outliers, crop, remove_plane_mm, support_plane, up, frame, inputs))]
+#[pyo3(signature = (points, normals, viewpoints, gripper, *, scorer, model, weights, samples, seed, threshold, top, pairing, ranking, sampling, patch_mode, all_pairs, voxel_mm, keep_outliers, crop, remove_plane_mm, support_plane, up, frame, inputs, mask=None, mask_shape=None, intrinsics_file=None, intrinsics=None, extrinsic_file=None, extrinsic=None))]
 #[allow(clippy::too_many_arguments)] // one argument per keyword of `rcvgrasp.detect`
 pub fn detect(
     py: Python<'_>,
@@ -97,6 +100,12 @@ pub fn detect(
     up: Option<[f32; 3]>,
     frame: String,
     inputs: Vec<String>,
+    mask: Option<&[u8]>,
+    mask_shape: Option<(usize, usize)>,
+    intrinsics_file: Option<PathBuf>,
+    intrinsics: Option<[[f32; 3]; 3]>,
+    extrinsic_file: Option<PathBuf>,
+    extrinsic: Option<[[f32; 4]; 4]>,
 ) -> PyResult<(String, Py<PyBytes>)> {
     let opts = DetectOptions {
         samples,
@@ -118,6 +127,15 @@ pub fn detect(
         ..DetectOptions::default()
     };
     opts.config().map_err(errors::core)?;
+    let mask = match mask.zip(mask_shape) {
+        Some((labels, (height, width))) => Some(object_mask(
+            labels,
+            (width, height),
+            (intrinsics_file, intrinsics),
+            (extrinsic_file, extrinsic),
+        )?),
+        None => None,
+    };
     let points = arrays::rows(points, "points")?;
     let cloud = PointCloud {
         normals: normals
@@ -131,7 +149,7 @@ pub fn detect(
     let (json, rows) = py
         .allow_threads(|| -> rcvgrasp_core::Result<_> {
             let s = scorer.get();
-            let d = opts.run(cloud, gripper, s)?;
+            let d = opts.run_masked(cloud, mask, gripper, s)?;
             let report = GraspReport::new(
                 frame,
                 inputs,
@@ -139,7 +157,8 @@ pub fn detect(
                 gripper,
                 &d.grasps,
                 &d.stats,
-            );
+            )
+            .with_single_view(d.single_view.as_ref());
             let json = serde_json::to_string_pretty(&report)
                 .expect("the report is plain data, it always serialises");
             Ok((json, graspgroup_rows(&d.grasps, gripper)))
@@ -147,4 +166,38 @@ pub fn detect(
         .map_err(errors::core)?;
     let rows: Vec<u8> = rows.iter().flat_map(|v| v.to_ne_bytes()).collect();
     Ok((json, PyBytes::new(py, &rows).unbind()))
+}
+
+/// The object mask of `detect(mask=…)`: native-endian `u16` labels of `size` (width, height),
+/// the depth camera's intrinsics and its camera → cloud transform, each a file (the CLI's
+/// formats) or a matrix.
+fn object_mask(
+    labels: &[u8],
+    (width, height): (usize, usize),
+    intrinsics: (Option<PathBuf>, Option<[[f32; 3]; 3]>),
+    extrinsic: (Option<PathBuf>, Option<[[f32; 4]; 4]>),
+) -> PyResult<ObjectMask> {
+    let k = match intrinsics {
+        (Some(path), _) => load_intrinsics(path).map_err(errors::core)?,
+        (None, Some(k)) => {
+            Intrinsics::from_matrix(&k).map_err(|e| errors::value(format!("intrinsics: {e}")))?
+        }
+        (None, None) => {
+            return Err(errors::value(
+                "mask needs intrinsics: the depth camera's K (a 3×3 array or its file)",
+            ))
+        }
+    };
+    let t = match extrinsic {
+        (Some(path), _) => Some(load_extrinsic(path).map_err(errors::core)?),
+        (None, Some(t)) => {
+            Some(extrinsics_from_matrix(&t).map_err(|e| errors::value(format!("extrinsic: {e}")))?)
+        }
+        (None, None) => None,
+    };
+    let labels = labels
+        .chunks_exact(2)
+        .map(|b| u16::from_ne_bytes([b[0], b[1]]))
+        .collect();
+    ObjectMask::new(width, height, labels, k, t).map_err(errors::value)
 }

@@ -67,6 +67,26 @@ impl ObjectMask {
                 ),
             ));
         }
+        Self::new(width, height, labels, intrinsics, extrinsic)
+            .map_err(|e| CoreError::file(path, e))
+    }
+
+    /// A mask from row-major `labels` of `width` × `height` pixels (see [`ObjectMask::load`]).
+    /// Errors when the labels are not one per pixel or none is an object.
+    pub fn new(
+        width: usize,
+        height: usize,
+        labels: Vec<u16>,
+        intrinsics: Intrinsics,
+        extrinsic: Option<Extrinsics>,
+    ) -> std::result::Result<Self, String> {
+        if width.checked_mul(height) != Some(labels.len()) {
+            return Err(format!(
+                "mask has {} labels for {width} × {height} pixels",
+                labels.len()
+            ));
+        }
+        intrinsics.validate()?;
         let mask = ObjectMask {
             width,
             height,
@@ -75,10 +95,7 @@ impl ObjectMask {
             to_camera: extrinsic.map_or_else(Extrinsics::identity, |e| e.inverse()),
         };
         if mask.object_pixels() == 0 {
-            return Err(CoreError::file(
-                path,
-                "mask has no object pixel (every value is 0)",
-            ));
+            return Err("mask has no object pixel (every value is 0)".into());
         }
         Ok(mask)
     }
