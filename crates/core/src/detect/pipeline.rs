@@ -375,7 +375,7 @@ pub fn detect(
     stats.points_used = c.points.len();
 
     let index = CloudIndex::new(&c.points);
-    let picks = match single.as_ref().and_then(|sv| sv.in_view()) {
+    let picks = match single.as_ref().and_then(|sv| sv.contact_points()) {
         Some(keep) => {
             let points: Vec<P3> = keep.iter().map(|&i| c.points[i]).collect();
             sample_centres(&points, cfg.samples, cfg.sampling, cfg.seed)

@@ -91,7 +91,7 @@ pub struct ClusterSummary {
     pub id: usize,
     pub observed_points: usize,
     /// The object is not cut by the sensor's frame ([`RangeImage::cut_by_frame`] at
-    /// [`FRAME_MARGIN_PX`]): the whole object is in the image (see [`SingleView::in_view`]).
+    /// [`FRAME_MARGIN_PX`]): the whole object is in the image (see [`SingleView::contact_points`]).
     /// True when the frame's edge is unknown.
     pub in_view: bool,
     /// With an object mask: the label of the object's pixels (0: background, an obstacle only).
@@ -153,7 +153,7 @@ impl SingleView {
     /// Contacts are spread by surface area, so in a cluttered frame the bin's walls and whatever
     /// else the frame cuts took most of them (GQ-CNN's Primesense image: 9 of 200 on the
     /// flashlight, the one object in view); those surfaces stay obstacles.
-    pub fn in_view(&self) -> Option<Vec<usize>> {
+    pub fn contact_points(&self) -> Option<Vec<usize>> {
         let clusters = &self.summary.clusters;
         let target: Vec<bool> = clusters.iter().map(ClusterSummary::is_target).collect();
         let whole: Vec<bool> = clusters
@@ -414,7 +414,7 @@ mod tests {
         assert_eq!(whole.len(), 2, "{whole:?}");
         assert_eq!(whole.iter().filter(|&&w| w).count(), 1, "{whole:?}");
         let keep = sv
-            .in_view()
+            .contact_points()
             .expect("the cube is wholly in view, the bar is not");
         assert!(!keep.is_empty() && keep.len() < c.points.len());
         for &i in &keep {
@@ -427,7 +427,7 @@ mod tests {
         let (_, alone) =
             prepare(scene(false), [0.0, 0.0, 0.5], false, &pre, true, 0, None).unwrap();
         assert_eq!(alone.summary.clusters.len(), 1);
-        assert!(alone.summary.clusters[0].in_view && alone.in_view().is_none());
+        assert!(alone.summary.clusters[0].in_view && alone.contact_points().is_none());
     }
 
     /// Two 40 × 40 × 15 mm blocks side by side on a table, touching, seen from 0.5 m above: one
@@ -507,7 +507,9 @@ mod tests {
             sv.summary.clusters[1].completion.is_none(),
             "background is not completed"
         );
-        let keep = sv.in_view().expect("contacts on the labelled block only");
+        let keep = sv
+            .contact_points()
+            .expect("contacts on the labelled block only");
         assert!(!keep.is_empty());
         for &i in &keep {
             let p = c.points[i];
@@ -533,7 +535,10 @@ mod tests {
         let (_, sv) = prepare(cloud(), viewpoint, false, &pre, true, 0, Some(&both)).unwrap();
         let labels: Vec<Option<u16>> = sv.summary.clusters.iter().map(|k| k.mask_label).collect();
         assert_eq!(labels, vec![Some(1), Some(2)]);
-        assert!(sv.in_view().is_none(), "every object may take contacts");
+        assert!(
+            sv.contact_points().is_none(),
+            "every object may take contacts"
+        );
 
         let nothing_left = mask(&|x, _| if x > 0.3 { 9 } else { 0 });
         let e = prepare(
