@@ -9,10 +9,10 @@
 //! background: what lies there stays an obstacle and observed free space, but takes no contact
 //! and is not completed. Each other value is one object (a binary 0/255 mask is one label, which
 //! Euclidean clustering then splits).
-use std::io::BufReader;
 use std::path::Path;
 
 use crate::camera::{transform, Extrinsics, Intrinsics};
+use crate::cloud::io::decode_png;
 use crate::error::{CoreError, Result};
 use crate::geometry::P3;
 
@@ -102,19 +102,7 @@ impl ObjectMask {
 }
 
 fn read_label_png(path: &Path) -> Result<(usize, usize, Vec<u16>)> {
-    let file = std::fs::File::open(path).map_err(|e| CoreError::io(path, "cannot read mask", e))?;
-    let mut decoder = png::Decoder::new(BufReader::new(file));
-    decoder.set_transformations(png::Transformations::IDENTITY);
-    let mut reader = decoder
-        .read_info()
-        .map_err(|e| CoreError::parse(path, "bad mask PNG", e))?;
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| CoreError::file(path, "bad mask PNG: image too large"))?;
-    let mut buf = vec![0u8; size];
-    let info = reader
-        .next_frame(&mut buf)
-        .map_err(|e| CoreError::parse(path, "malformed or truncated mask PNG", e))?;
+    let (info, buf) = decode_png(path, "mask PNG", "cannot read mask")?;
     let bytes = match (info.color_type, info.bit_depth) {
         (png::ColorType::Grayscale, png::BitDepth::Eight) => 1,
         (png::ColorType::Grayscale, png::BitDepth::Sixteen) => 2,
@@ -160,6 +148,18 @@ mod tests {
         e.write_header().unwrap().write_image_data(data).unwrap();
     }
 
+    /// An 8-bit greyscale PNG: the usual mask.
+    fn grey8(path: &Path, w: u32, h: u32, data: &[u8]) {
+        write_png(
+            path,
+            w,
+            h,
+            png::ColorType::Grayscale,
+            png::BitDepth::Eight,
+            data,
+        );
+    }
+
     #[test]
     fn labels_points_through_the_camera_and_its_extrinsic() {
         let d = tmp();
@@ -167,14 +167,7 @@ mod tests {
         // 4 × 2 pixels; pixel (2, 1) is object 7.
         let mut data = vec![0u8; 8];
         data[4 + 2] = 7;
-        write_png(
-            &path,
-            4,
-            2,
-            png::ColorType::Grayscale,
-            png::BitDepth::Eight,
-            &data,
-        );
+        grey8(&path, 4, 2, &data);
         let k = Intrinsics::new(10.0, 10.0, 1.5, 0.5);
         let seen = k.backproject(2.0, 1.0, 0.8);
         let m = ObjectMask::load(&path, (4, 2), k, None).unwrap();
@@ -228,14 +221,7 @@ mod tests {
             &["rgb.png", "8- or 16-bit greyscale"],
         );
         let small = d.path().join("small.png");
-        write_png(
-            &small,
-            2,
-            1,
-            png::ColorType::Grayscale,
-            png::BitDepth::Eight,
-            &[0, 255],
-        );
+        grey8(&small, 2, 1, &[0, 255]);
         assert_err(
             ObjectMask::load(&small, (4, 2), k, None),
             &[
@@ -244,14 +230,7 @@ mod tests {
             ],
         );
         let empty = d.path().join("empty.png");
-        write_png(
-            &empty,
-            2,
-            1,
-            png::ColorType::Grayscale,
-            png::BitDepth::Eight,
-            &[0, 0],
-        );
+        grey8(&empty, 2, 1, &[0, 0]);
         assert_err(
             ObjectMask::load(&empty, (2, 1), k, None),
             &["empty.png", "no object pixel"],

@@ -1,10 +1,9 @@
 //! Depth images (16-bit PNG in millimetres, float `.npy` in metres) back-projected through the
 //! pinhole model of [`crate::camera`], and the camera files: intrinsics (3×3 text or gqcnn
 //! `.intr` JSON) and 4×4 extrinsics.
-use std::io::BufReader;
 use std::path::Path;
 
-use super::{extension, ferr};
+use super::{decode_png, extension, ferr};
 use crate::camera::{parse_extrinsics, Extrinsics, Intrinsics};
 use crate::cloud::PointCloud;
 use crate::error::{CoreError, Result};
@@ -110,19 +109,7 @@ fn read_depth(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
 }
 
 fn read_depth_png(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
-    let file = std::fs::File::open(path).map_err(|e| CoreError::io(path, "cannot read file", e))?;
-    let mut decoder = png::Decoder::new(BufReader::new(file));
-    decoder.set_transformations(png::Transformations::IDENTITY);
-    let mut reader = decoder
-        .read_info()
-        .map_err(|e| CoreError::parse(path, "bad PNG", e))?;
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| ferr(path, "bad PNG: image too large"))?;
-    let mut buf = vec![0u8; size];
-    let info = reader
-        .next_frame(&mut buf)
-        .map_err(|e| CoreError::parse(path, "malformed or truncated PNG", e))?;
+    let (info, buf) = decode_png(path, "PNG", "cannot read file")?;
     if info.color_type != png::ColorType::Grayscale || info.bit_depth != png::BitDepth::Sixteen {
         return Err(ferr(
             path,

@@ -168,6 +168,29 @@ fn one_line(msg: impl std::fmt::Display) -> String {
         .join("; ")
 }
 
+/// A PNG decoded as stored (no transformations): its frame's info and pixel bytes. `what` names
+/// it in errors ("PNG", "mask PNG"), `io_message` a failed read.
+pub(crate) fn decode_png(
+    path: &Path,
+    what: &str,
+    io_message: &str,
+) -> Result<(png::OutputInfo, Vec<u8>)> {
+    let file = std::fs::File::open(path).map_err(|e| CoreError::io(path, io_message, e))?;
+    let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
+    decoder.set_transformations(png::Transformations::IDENTITY);
+    let mut reader = decoder
+        .read_info()
+        .map_err(|e| CoreError::parse(path, format!("bad {what}"), e))?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| ferr(path, format!("bad {what}: image too large")))?;
+    let mut buf = vec![0u8; size];
+    let info = reader
+        .next_frame(&mut buf)
+        .map_err(|e| CoreError::parse(path, format!("malformed or truncated {what}"), e))?;
+    Ok((info, buf))
+}
+
 fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| CoreError::io(path, "cannot read file", e))
 }
