@@ -70,6 +70,54 @@ pub fn any_perpendicular(n: P3) -> P3 {
     normalize(sub(axis, scale(n, dot(axis, n))))
 }
 
+/// The smallest signed distance from `(u, v)` to the lines of the edges of the counter-clockwise
+/// convex polygon `poly`: inside, every edge has the point on its left and this is the distance to
+/// the boundary; outside it is negative (at least minus the distance to the polygon).
+pub fn margin_in(poly: &[(f32, f32)], u: f32, v: f32) -> f32 {
+    let n = poly.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+            let len = ex.hypot(ey).max(1e-6);
+            (ex * (v - a.1) - ey * (u - a.0)) / len
+        })
+        .fold(f32::INFINITY, f32::min)
+}
+
+/// The convex hull of `points`, counter-clockwise, without collinear points (Andrew's monotone
+/// chain).
+pub fn convex_hull(mut points: Vec<(f32, f32)>) -> Vec<(f32, f32)> {
+    points.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    points.dedup();
+    if points.len() < 3 {
+        return points;
+    }
+    let turn = |o: (f32, f32), a: (f32, f32), b: (f32, f32)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    // The lower chain left to right, then the upper one right to left; each drops the points
+    // that do not turn left, and its last point, which the other chain starts with.
+    let chain = |hull: &mut Vec<(f32, f32)>, p: (f32, f32), start: usize| {
+        while hull.len() >= start + 2 && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+        {
+            hull.pop();
+        }
+        hull.push(p);
+    };
+    let mut hull = Vec::with_capacity(2 * points.len());
+    for &p in &points {
+        chain(&mut hull, p, 0);
+    }
+    hull.pop();
+    let start = hull.len();
+    for &p in points.iter().rev() {
+        chain(&mut hull, p, start);
+    }
+    hull.pop();
+    hull
+}
+
 /// Principal axes of a point set: `(centroid, axes)` with `axes[0]` the direction of largest spread
 /// and `axes[2]` the plane normal (sign arbitrary).
 pub fn pca(points: &[P3]) -> (P3, [P3; 3]) {

@@ -15,7 +15,10 @@ use super::grid::UniformGrid;
 use super::index::CloudIndex;
 use super::view_depth::{cloud_spacing, ViewDepth};
 use super::PointCloud;
-use crate::geometry::{add, cross, dot, norm, normalize, oriented_toward, pca, scale, sub, P3};
+use crate::geometry::{
+    add, any_perpendicular, convex_hull, cross, dot, margin_in, mean, norm, normalize,
+    oriented_toward, pca, scale, sub, P3,
+};
 
 fn is_finite3(p: &P3) -> bool {
     p.iter().all(|v| v.is_finite())
@@ -416,8 +419,40 @@ enum Support {
 /// a credible table: a table carries the scene and nothing stands behind it, while a face of the
 /// object taken for the table (a view from table height, where the real table top returns
 /// nothing) often has the object behind it. Not always: the hammer's handle face seen from table
-/// height has the whole view in front of it and passes.
+/// height has the whole view in front of it and passes; [`carries_scene`] turns it down.
 pub const MAX_BEHIND_SUPPORT: f32 = 0.25;
+
+/// Whether a found support plane carries the scene: the centroid of the points more than `band`
+/// (m) in front of `plane` (normal toward the camera), projected onto it, lies inside the convex
+/// hull of the points within `band` of it. An object resting on a support has its centre of mass
+/// over the support; a face of the object taken for the table (a view from table height, where
+/// the real table top returns nothing) has the rest of the object beside it, not over it. The
+/// hull is that of at most [`SUPPORT_HULL_POINTS`] inliers taken evenly (a hull a little inside
+/// the true one). False without points in front of the plane or with fewer than 3 inliers.
+pub fn carries_scene(points: &[P3], plane: [f32; 4], band: f32) -> bool {
+    let n = [plane[0], plane[1], plane[2]];
+    let u = any_perpendicular(n);
+    let w = cross(n, u);
+    let on_plane = |p: &P3| (dot(*p, u), dot(*p, w));
+    let inliers: Vec<&P3> = (points.iter())
+        .filter(|p| is_finite3(p) && signed_distance(plane, **p).abs() <= band)
+        .collect();
+    let step = inliers.len().div_ceil(SUPPORT_HULL_POINTS).max(1);
+    let hull = convex_hull(inliers.iter().step_by(step).map(|p| on_plane(p)).collect());
+    let front: Vec<P3> = (points.iter())
+        .filter(|p| is_finite3(p) && signed_distance(plane, **p) > band)
+        .copied()
+        .collect();
+    if hull.len() < 3 || front.is_empty() {
+        return false;
+    }
+    let (cu, cw) = on_plane(&mean(front));
+    margin_in(&hull, cu, cw) >= 0.0
+}
+
+/// Most inliers [`carries_scene`] takes the hull of (a sort of all of a 300 k-pixel table would
+/// cost more than the rest of the test).
+pub const SUPPORT_HULL_POINTS: usize = 8192;
 
 /// Share of `points` more than `band` (m) behind `plane` (normal toward the camera).
 pub fn behind_share(points: &[P3], plane: [f32; 4], band: f32) -> f32 {
@@ -845,6 +880,40 @@ pub fn remove_given_plane(
 mod tests {
     use super::*;
     use crate::cloud::io::{load_cloud, load_pcd, sample_mesh, tests::data, LoadOptions, Units};
+
+    /// Points on the axis-aligned box `[lo, hi]`'s grid of `step` (m).
+    fn block(lo: P3, hi: P3, step: f32) -> Vec<P3> {
+        let n = |k: usize| ((hi[k] - lo[k]) / step).round() as usize + 1;
+        let mut v = Vec::new();
+        for i in 0..n(0) {
+            for j in 0..n(1) {
+                for k in 0..n(2) {
+                    let at = |a: usize, t: usize| lo[a] + t as f32 * step;
+                    v.push([at(0, i), at(1, j), at(2, k)]);
+                }
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn a_table_carries_the_block_on_it_and_a_face_of_a_hammer_does_not_carry_its_head() {
+        // A 30 cm table at z = 0 with a 4 cm block in its middle.
+        let mut scene = block([-0.15, -0.15, 0.0], [0.15, 0.15, 0.0], 0.005);
+        scene.extend(block([-0.02, -0.02, 0.01], [0.02, 0.02, 0.05], 0.005));
+        assert!(carries_scene(&scene, [0.0, 0.0, 1.0, 0.0], 0.003));
+        // Seen from table height along -x, a handle's face (x = 0, 20 cm long, 2 cm high) is
+        // the largest plane; the head stands beside its end and in front of it. Its centre
+        // is not over the face: the face is no table.
+        let mut hammer = block([0.0, -0.1, 0.0], [0.0, 0.1, 0.02], 0.002);
+        hammer.extend(block([0.01, 0.1, 0.0], [0.03, 0.14, 0.04], 0.002));
+        let face = [1.0, 0.0, 0.0, 0.0];
+        assert!(behind_share(&hammer, face, 0.003) <= MAX_BEHIND_SUPPORT);
+        assert!(!carries_scene(&hammer, face, 0.003));
+        // Nothing in front of the plane, or too few inliers: nothing is carried.
+        assert!(!carries_scene(&scene[..3721], [0.0, 0.0, 1.0, 0.0], 0.003));
+        assert!(!carries_scene(&scene, [0.0, 0.0, 1.0, -0.5], 0.003));
+    }
 
     #[test]
     fn a_known_up_takes_the_horizontal_plane_over_a_larger_wall_or_the_lowest_points() {

@@ -21,7 +21,7 @@
 use super::pipeline::Preprocess;
 use crate::cloud::object_mask::ObjectMask;
 use crate::cloud::preprocess::{
-    behind_share, estimate_normals, signed_distance, subset, MAX_BEHIND_SUPPORT,
+    behind_share, carries_scene, estimate_normals, signed_distance, subset, MAX_BEHIND_SUPPORT,
 };
 use crate::cloud::segmentation::{euclidean_clusters, CLUSTER_TOLERANCE, MIN_CLUSTER_POINTS};
 use crate::cloud::PointCloud;
@@ -128,7 +128,8 @@ pub struct SingleViewSummary {
     pub viewpoint_assumed: bool,
     /// The removed support plane `[a, b, c, d]` (normal toward the camera), an obstacle.
     pub support_plane: Option<[f32; 4]>,
-    /// The support was given, or found with at most [`MAX_BEHIND_SUPPORT`] of the view behind it;
+    /// The support was given, or found with at most [`MAX_BEHIND_SUPPORT`] of the view behind it
+    /// and the rest over it ([`carries_scene`]);
     /// only then may a completion add as little as
     /// [`MIN_HIDDEN_MOSTLY_SEEN`](crate::completion::symmetry::MIN_HIDDEN_MOSTLY_SEEN) hidden surface.
     pub support_credible: bool,
@@ -190,10 +191,13 @@ pub fn prepare(
     let mut image = RangeImage::new(&c.points, viewpoint).ok_or_else(|| {
         CoreError::Input("0 grasps: no point of the view lies in front of its viewpoint".into())
     })?;
+    let seen = c.points.clone();
     let (c, support) = pre.remove_table(c, seed, Some(viewpoint));
     let band = pre.table_band().unwrap_or(0.0);
     let credible = support.is_some_and(|s| {
-        pre.support_plane.is_some() || behind_share(&c.points, s, band) <= MAX_BEHIND_SUPPORT
+        pre.support_plane.is_some()
+            || (behind_share(&c.points, s, band) <= MAX_BEHIND_SUPPORT
+                && carries_scene(&seen, s, band))
     });
     // Where the edge of the sensor's frame is: only where the table reaches the edge of what was
     // measured, and only when it spans at least `FRAME_FROM_TABLE` of it; else no object is
