@@ -450,8 +450,8 @@ pub fn carries_scene(points: &[P3], plane: [f32; 4], band: f32) -> bool {
     margin_in(&hull, cu, cw) >= 0.0
 }
 
-/// Most inliers [`carries_scene`] takes the hull of (a sort of all of a 300 k-pixel table would
-/// cost more than the rest of the test).
+/// Most inliers [`carries_scene`] takes the hull of: bounds the hull's sort, as a table seen from
+/// above can hold most of a 300 k-pixel depth image.
 pub const SUPPORT_HULL_POINTS: usize = 8192;
 
 /// Share of `points` more than `band` (m) behind `plane` (normal toward the camera).
