@@ -439,14 +439,11 @@ pub fn carries_scene(points: &[P3], plane: [f32; 4], band: f32) -> bool {
         .collect();
     let step = inliers.len().div_ceil(SUPPORT_HULL_POINTS).max(1);
     let hull = convex_hull(inliers.iter().step_by(step).map(|p| on_plane(p)).collect());
-    let front: Vec<P3> = (points.iter())
-        .filter(|p| is_finite3(p) && signed_distance(plane, **p) > band)
-        .copied()
-        .collect();
-    if hull.len() < 3 || front.is_empty() {
+    let in_front = |p: &P3| is_finite3(p) && signed_distance(plane, *p) > band;
+    if hull.len() < 3 || !points.iter().any(in_front) {
         return false;
     }
-    let (cu, cw) = on_plane(&mean(front));
+    let (cu, cw) = on_plane(&mean(points.iter().copied().filter(|p| in_front(p))));
     margin_in(&hull, cu, cw) >= 0.0
 }
 
