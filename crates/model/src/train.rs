@@ -181,6 +181,10 @@ pub fn train(
             .unwrap_or_default();
         (net, state, history)
     } else {
+        // burn draws the initial weights from its backend's global generator, seeded from
+        // entropy unless told: seeded here, a run is the same for the same seed (as long as no
+        // other thread of the process draws burn random numbers while the network is built).
+        device.seed(cfg.seed);
         (
             Net::new(&cfg.net, &device),
             TrainState::default(),

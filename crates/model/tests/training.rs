@@ -13,6 +13,14 @@ use rcvgrasp_model::{LearnedScorer, NetConfig};
 mod common;
 use common::twenty_patches;
 
+/// burn's random numbers come from one generator per process: the tests that build networks
+/// take turns, so a seeded run is not interleaved with another test's draws.
+static BURN_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn burn_rng() -> std::sync::MutexGuard<'static, ()> {
+    BURN_RNG.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn scorer_of(net: &Net, cfg: &NetConfig) -> LearnedScorer {
     let header = WeightsHeader::new(
         cfg.clone(),
@@ -25,6 +33,7 @@ fn scorer_of(net: &Net, cfg: &NetConfig) -> LearnedScorer {
 
 #[test]
 fn a_short_training_run_learns() {
+    let _rng = burn_rng();
     let t = tempfile::tempdir().unwrap();
     let cfg = TrainConfig {
         epochs: 3,
@@ -49,7 +58,28 @@ fn a_short_training_run_learns() {
 }
 
 #[test]
+fn the_same_seed_gives_the_same_run() {
+    let _rng = burn_rng();
+    let run = |seed: u64| {
+        let t = tempfile::tempdir().unwrap();
+        let cfg = TrainConfig {
+            seed,
+            epochs: 1,
+            epoch_pairs: 128,
+            val_pairs: 64,
+            ..Default::default()
+        };
+        let m = train(&cfg, t.path(), false, serde_json::json!({}), &mut |_| {}).unwrap();
+        (m[0].train_loss, m[0].val_loss, m[0].val_accuracy)
+    };
+    let first = run(3);
+    assert_eq!(run(3), first);
+    assert_ne!(run(4).0, first.0);
+}
+
+#[test]
 fn weights_survive_the_round_trip_through_burn() {
+    let _rng = burn_rng();
     let cfg = NetConfig::default();
     let net = Net::new(&cfg, &Device::flex());
     let tensors = tensors_of(&net);
@@ -65,6 +95,7 @@ fn weights_survive_the_round_trip_through_burn() {
 
 #[test]
 fn fast_net_equals_the_burn_path() {
+    let _rng = burn_rng();
     use rcvgrasp_model::batch::{pair_tensor, PatchBatch};
     use rcvgrasp_model::preprocess::Prepared;
     let cfg = NetConfig::default();
