@@ -145,7 +145,8 @@ pub enum TrainEvent {
 }
 
 /// Trains into `dir`; with `resume`, continues from `dir/checkpoint.safetensors` and
-/// `dir/state.json`. Returns the metrics of every epoch run by this call.
+/// `dir/state.json`. Returns the metrics of every epoch run by this call. The same `cfg` gives
+/// the same run: data, batch order and initial weights all follow `cfg.seed`.
 pub fn train(
     cfg: &TrainConfig,
     dir: &Path,
