@@ -1,5 +1,6 @@
-//! The training stack (feature `train`): a short run learns and resumes, weights survive the
-//! round trip through burn, and the plain-Rust network equals burn's to float precision.
+//! The training stack (feature `train`): a short run learns and resumes, the same seed gives the
+//! same run, weights survive the round trip through burn, and the plain-Rust network equals
+//! burn's to float precision.
 #![cfg(feature = "train")]
 use burn::tensor::Device;
 use rcvgrasp_core::PatchSpec;
@@ -95,9 +96,9 @@ fn weights_survive_the_round_trip_through_burn() {
 
 #[test]
 fn fast_net_equals_the_burn_path() {
-    let _rng = burn_rng();
     use rcvgrasp_model::batch::{pair_tensor, PatchBatch};
     use rcvgrasp_model::preprocess::Prepared;
+    let _rng = burn_rng();
     let cfg = NetConfig::default();
     let device = Device::flex();
     let net = Net::new(&cfg, &device);
